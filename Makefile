@@ -1,0 +1,43 @@
+# Every target bootstraps a local virtualenv (.venv) on a fresh machine with Python 3.11.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN     = $(VENV)/bin
+OUT    ?= results
+SEEDS  ?= 20
+
+.PHONY: reproduce reproduce-quick test lint bench clean
+
+$(BIN)/activate:
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+
+$(VENV)/.core: $(BIN)/activate pyproject.toml
+	$(BIN)/python -m pip install -q -e .
+	touch $@
+
+# Test dependencies, including the optional extras the tests exercise (gymnasium, SB3).
+# torch is pinned to 2.13.0 (a CPU build available on this machine) before SB3 pulls one in.
+$(VENV)/.dev: $(VENV)/.core
+	$(BIN)/python -m pip install -q -e '.[dev]'
+	if $(BIN)/python -m pip install -q 'torch==2.13.0'; then \
+	  $(BIN)/python -m pip install -q -e '.[sb3]'; \
+	else echo "torch 2.13.0 not available here: the stable-baselines3 checks will be skipped"; fi
+	touch $@
+
+reproduce: $(VENV)/.core
+	$(BIN)/adpilot reproduce --out $(OUT) --seeds $(SEEDS)
+
+reproduce-quick: $(VENV)/.core
+	$(BIN)/adpilot reproduce --out $(OUT)-quick --quick
+
+test: $(VENV)/.dev
+	$(BIN)/python -m pytest
+
+lint: $(VENV)/.dev
+	$(BIN)/ruff check .
+
+bench: $(VENV)/.core
+	$(BIN)/python benchmarks/run.py
+
+clean:
+	rm -rf $(VENV) results results-quick .pytest_cache

@@ -1,0 +1,7 @@
+"""``python -m adpilot``."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

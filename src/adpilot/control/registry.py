@@ -1,0 +1,177 @@
+"""Controller presets by name, and controller preset files (TOML).
+
+``make_controller(spec, ...)`` accepts a registered preset name or a path to a TOML preset file::
+
+    [controller]
+    type = "pid"                # the controller family
+    name = "pid-tuned"
+    kp = 2.0
+    ki = 0.0
+    kd = 40.0
+    derivative_on = "measurement"
+    filter_coefficient = inf
+    anti_windup = "conditional"
+    control_period_s = 0.01     # optional
+
+Presets
+-------
+``pid-paper``
+    kp = 17.95, ki = 0.234, kd = 68.35, D on error with filter N = 100, no anti-windup, control
+    period 0.01 s. The three gains were fitted (least squares on the relative errors, Nelder–Mead
+    from a hand-set start) to the six PID numbers of the paper's Table 2 with an unlimited rudder
+    (paper-reading.md §4); ``adpilot tune --fit-targets`` repeats that fit. It reproduces the
+    paper's PID column within 3 % in paper mode, and commands ~600° of rudder: paper mode only.
+``pid-fast``
+    kp = 2.0, ki = 0, kd = 40.0 (D on the measured yaw rate, no kick), conditional anti-windup,
+    control period 0.05 s: hand-set by a coarse grid on ``turn-90-long`` with the ``fast``
+    rudder (settling ≈ 125 s, overshoot ≈ 4 %). A deliberately plain baseline: ``adpilot tune``
+    does better.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ..actuator import RudderLimits
+from ..errors import ConfigError, check_finite_positive
+from ..ship.model import ShipModel
+from .base import ControlContext, Controller
+from .pid import PIDConfig, PIDController
+
+__all__ = ["CONTROLLER_PRESETS", "controller_from_mapping", "load_controller_preset", "make_controller"]
+
+Factory = Callable[[ControlContext], Controller]
+
+#: preset name → (family, parameters, default control period [s])
+CONTROLLER_PRESETS: dict[str, tuple[str, dict[str, Any], float]] = {
+    "pid-paper": (
+        "pid",
+        dict(
+            kp=17.95,
+            ki=0.234,
+            kd=68.35,
+            derivative_on="error",
+            filter_coefficient=100.0,
+            anti_windup="none",
+            name="pid-paper",
+        ),
+        0.01,
+    ),
+    "pid-fast": (
+        "pid",
+        dict(
+            kp=2.0,
+            ki=0.0,
+            kd=40.0,
+            derivative_on="measurement",
+            filter_coefficient=math.inf,
+            anti_windup="conditional",
+            name="pid-fast",
+        ),
+        0.05,
+    ),
+}
+
+_FAMILIES: dict[str, Callable[[dict[str, Any], ControlContext], Controller]] = {}
+
+
+def register_family(name: str, builder: Callable[[dict[str, Any], ControlContext], Controller]) -> None:
+    """Register a controller family (``type`` in preset files)."""
+    _FAMILIES[name] = builder
+
+
+def _build_pid(params: dict[str, Any], ctx: ControlContext) -> Controller:
+    allowed = set(PIDConfig.__dataclass_fields__)
+    for k in params:
+        if k not in allowed:
+            raise ConfigError(f"controller.{k}", params[k], f"unknown key for a pid; allowed: {sorted(allowed)}")
+    return PIDController(PIDConfig(**params), ctx)
+
+
+register_family("pid", _build_pid)
+
+
+def _context(ship: ShipModel, rudder: RudderLimits, period: float) -> ControlContext:
+    return ControlContext(control_period_s=period, rudder_sign=ship.rudder_sign, max_rudder_rad=rudder.max_angle_rad)
+
+
+def controller_from_mapping(
+    data: dict[str, Any], ship: ShipModel, rudder: RudderLimits, control_period_s: float | None = None
+) -> Controller:
+    """Build a controller from a ``[controller]`` table."""
+    if not isinstance(data, dict):
+        raise ConfigError("controller", data, "must be a table")
+    params = dict(data)
+    family = params.pop("type", None)
+    if family not in _FAMILIES:
+        raise ConfigError("controller.type", family, f"must be one of {sorted(_FAMILIES)}")
+    period = params.pop("control_period_s", None)
+    if control_period_s is not None:
+        period = control_period_s
+    period = check_finite_positive("controller.control_period_s", 0.01 if period is None else period)
+    return _FAMILIES[family](params, _context(ship, rudder, period))
+
+
+def load_controller_preset(path: str | Path) -> dict[str, Any]:
+    """Read the ``[controller]`` table of a TOML preset file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("controller", str(path), "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("controller", str(path), f"cannot be read ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("controller", str(path), f"is not valid TOML ({exc})") from None
+    if "controller" not in data:
+        raise ConfigError("controller", str(path), "missing [controller] table")
+    return data["controller"]
+
+
+def make_controller(
+    spec: str,
+    *,
+    ship: ShipModel | None = None,
+    rudder: RudderLimits | None = None,
+    control_period_s: float | None = None,
+) -> Controller:
+    """A controller from a preset name or a TOML preset file.
+
+    Parameters
+    ----------
+    spec : str
+        A key of :data:`CONTROLLER_PRESETS` or a path to a ``.toml`` preset.
+    ship : ShipModel, optional
+        Supplies the rudder sign (sign of the Nomoto K). Paper ship by default.
+    rudder : RudderLimits, optional
+        Supplies the angle limit for anti-windup. Unlimited by default.
+    control_period_s : float, optional
+        Overrides the preset's control period.
+    """
+    from ..actuator import RUDDER_PRESETS
+
+    ship = ship if ship is not None else ShipModel()
+    rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
+    if spec in CONTROLLER_PRESETS:
+        family, params, period = CONTROLLER_PRESETS[spec]
+        data = {"type": family, "control_period_s": period, **params}
+        return controller_from_mapping(data, ship, rudder, control_period_s)
+    for hook in _SPEC_HOOKS:
+        c = hook(spec, ship, rudder, control_period_s)
+        if c is not None:
+            return c
+    if spec.endswith(".toml") or Path(spec).is_file():
+        return controller_from_mapping(load_controller_preset(spec), ship, rudder, control_period_s)
+    raise ConfigError("controller", spec, f"unknown controller; allowed: {sorted(CONTROLLER_PRESETS)} or a preset file")
+
+
+_SPEC_HOOKS: list[Callable[[str, ShipModel, RudderLimits, float | None], Controller | None]] = []
+
+
+def register_spec_hook(hook: Callable[[str, ShipModel, RudderLimits, float | None], Controller | None]) -> None:
+    """Register a resolver for other controller specs (e.g. saved learned controllers)."""
+    _SPEC_HOOKS.append(hook)

@@ -1,0 +1,141 @@
+"""Files: atomic writes, a small TOML writer, JSON with NaN as null, CSV.
+
+Nothing already computed is lost: every file is written to a temporary sibling and renamed into
+place (``os.replace``), so a crash leaves either the old file or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "dumps_toml",
+    "json_clean",
+    "write_csv",
+    "write_json",
+]
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file + rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write UTF-8 text atomically."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def json_clean(obj: Any) -> Any:
+    """Make ``obj`` strict-JSON-ready: NaN/inf → None, NumPy → Python, tuples → lists."""
+    if isinstance(obj, Mapping):
+        return {str(k): json_clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_clean(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return json_clean(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        x = float(obj)
+        return x if math.isfinite(x) else None
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+def write_json(path: str | Path, obj: Any) -> None:
+    """Write strict JSON (NaN/inf as null) atomically."""
+    atomic_write_text(path, json.dumps(json_clean(obj), indent=2, allow_nan=False) + "\n")
+
+
+def write_csv(path: str | Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    """Write a CSV file atomically; floats with repr precision, NaN as empty."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow(["" if isinstance(v, float) and not math.isfinite(v) else v for v in row])
+    atomic_write_text(path, buf.getvalue())
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        x = float(v)
+        if math.isnan(x):
+            return "nan"
+        if math.isinf(x):
+            return "inf" if x > 0 else "-inf"
+        return repr(x)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+def _is_table_array(v: Any) -> bool:
+    return isinstance(v, (list, tuple)) and len(v) > 0 and all(isinstance(x, Mapping) for x in v)
+
+
+def dumps_toml(data: Mapping[str, Any], _prefix: str = "") -> str:
+    """Serialise nested mappings of scalars, arrays and arrays of tables to TOML.
+
+    ``None`` values are omitted (TOML has no null).
+    """
+    lines: list[str] = []
+    scalars = [
+        (k, v) for k, v in data.items() if v is not None and not isinstance(v, Mapping) and not _is_table_array(v)
+    ]
+    for k, v in scalars:
+        lines.append(f"{_key(k)} = {_toml_value(v)}")
+    for k, v in data.items():
+        name = f"{_prefix}{_key(k)}"
+        if isinstance(v, Mapping):
+            lines.append("")
+            lines.append(f"[{name}]")
+            body = dumps_toml(v, name + ".")
+            if body:
+                lines.append(body)
+        elif _is_table_array(v):
+            for item in v:
+                lines.append("")
+                lines.append(f"[[{name}]]")
+                body = dumps_toml(item, name + ".")
+                if body:
+                    lines.append(body)
+    return "\n".join(lines).strip("\n") + ("\n" if not _prefix else "")
+
+
+def _key(k: str) -> str:
+    if k and all(c.isalnum() or c in "-_" for c in k):
+        return k
+    return json.dumps(k)

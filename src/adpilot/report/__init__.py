@@ -1,0 +1,1 @@
+"""Reports: run output files, figures, and the paper reproduction."""

@@ -1,0 +1,103 @@
+"""Figures: functions that take results (or precomputed bands) and draw; they compute nothing.
+
+Matplotlib is used with the non-interactive Agg backend. Degrees only here, at the edge.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..io import atomic_write_bytes
+
+__all__ = ["Band", "plot_bands", "plot_run", "save_figure"]
+
+_STYLE = {
+    "figure.dpi": 100,
+    "savefig.dpi": 200,
+    "font.size": 10,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+}
+
+
+def save_figure(fig: plt.Figure, path: str | Path) -> None:
+    """Save atomically (PNG or SVG by suffix) and close."""
+    import io
+
+    path = Path(path)
+    buf = io.BytesIO()
+    fig.savefig(buf, format=path.suffix.lstrip(".") or "png", bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def plot_run(result, path: str | Path, title: str | None = None) -> None:
+    """Heading and set-point (top), commanded and applied rudder (bottom) of one run."""
+    with plt.rc_context(_STYLE):
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True)
+        t = result.t
+        ax1.plot(t, np.degrees(result.reference), "k--", lw=1.0, label="set-point")
+        ax1.plot(t, np.degrees(result.heading), lw=1.5, label="heading")
+        ax1.set_ylabel("heading ψ [deg]")
+        ax1.legend(loc="best", frameon=False)
+        ax2.plot(t, np.degrees(result.rudder_cmd), lw=0.8, alpha=0.7, label="commanded")
+        ax2.plot(t, np.degrees(result.rudder), lw=1.3, label="applied")
+        ax2.set_ylabel("rudder δ [deg]")
+        ax2.set_xlabel("time t [s]")
+        ax2.legend(loc="best", frameon=False)
+        if title:
+            ax1.set_title(title)
+        save_figure(fig, path)
+
+
+@dataclass(frozen=True)
+class Band:
+    """A median curve with a p10–p90 band over seeds (degrees, for plotting)."""
+
+    label: str
+    t: np.ndarray
+    median: np.ndarray
+    p10: np.ndarray
+    p90: np.ndarray
+
+
+def plot_bands(
+    heading: Sequence[Band],
+    rudder: Sequence[Band],
+    reference_t: np.ndarray,
+    reference_deg: np.ndarray,
+    path: str | Path,
+    title: str,
+    n_seeds: int,
+) -> None:
+    """The paper's layout: heading responses vs the set-point (top), rudder traces (bottom)."""
+    with plt.rc_context(_STYLE):
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True, height_ratios=[3, 2])
+        ax1.plot(reference_t, reference_deg, "k--", lw=1.0, label="set-point")
+        lo, hi = float(np.min(reference_deg)) - 60.0, float(np.max(reference_deg)) + 60.0
+        for b in heading:
+            off = bool(np.any((b.median < lo) | (b.median > hi)))
+            label = f"{b.label} (median{', leaves the plot' if off else ''})"
+            (line,) = ax1.plot(b.t, b.median, lw=1.6, label=label)
+            ax1.fill_between(b.t, b.p10, b.p90, color=line.get_color(), alpha=0.2, lw=0)
+        ax1.set_ylim(lo, hi)
+        ax1.set_ylabel("heading ψ [deg]")
+        ax1.set_title(f"{title}\n(median over {n_seeds} seeds, band p10–p90)")
+        ax1.legend(loc="best", frameon=False, fontsize=8)
+        for b in rudder:
+            (line,) = ax2.plot(b.t, b.median, lw=1.2, label=b.label)
+            ax2.fill_between(b.t, b.p10, b.p90, color=line.get_color(), alpha=0.2, lw=0)
+        ax2.set_ylabel("applied rudder δ [deg]")
+        ax2.set_xlabel("time t [s]")
+        ax2.legend(loc="best", frameon=False, fontsize=8)
+        save_figure(fig, path)

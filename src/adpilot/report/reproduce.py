@@ -1,0 +1,415 @@
+"""``adpilot reproduce``: the paper's experiments over many seeds, in paper and realistic mode.
+
+Every run is cached in ``OUT/runs/`` as an NPZ file (arrays + metrics as JSON, with a format
+version and the hash of its resolved job), written atomically, so an interrupted reproduction
+resumes where it stopped and a finished one is re-plotted without re-simulating.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..actuator import RUDDER_PRESETS
+from ..control.registry import make_controller
+from ..disturbance import DISTURBANCE_PRESETS
+from ..io import atomic_write_bytes, atomic_write_text, json_clean, write_csv
+from ..metrics import LEG_METRIC_NAMES, leg_metrics
+from ..scenarios import SCENARIOS
+from ..ship.model import ShipModel
+from ..simulate import simulate
+from .figures import Band, plot_bands
+
+__all__ = ["PAPER_TABLE2", "Job", "default_jobs", "reproduce"]
+
+RUN_FORMAT_VERSION = 1
+
+#: The paper's Table 2 (S1, paper mode): controller label → metric → value.
+PAPER_TABLE2: dict[str, dict[str, float]] = {
+    "pid": {
+        "max_response_deg": 111.1079,
+        "overshoot_pct": 23.29,
+        "delay_time_s": 2.1400,
+        "rise_time_s": 5.4600,
+        "peak_time_s": 10.8650,
+        "settling_time_s": 22.5850,
+    },
+    "parallel": {
+        "max_response_deg": 90.0,
+        "overshoot_pct": 0.0,
+        "delay_time_s": 7.5535,
+        "rise_time_s": 23.9995,
+        "peak_time_s": 23.9995,
+        "settling_time_s": 16.3405,
+    },
+}
+
+#: Which paper column a controller label corresponds to.
+PAPER_COLUMN = {"pid-paper": "pid"}
+
+TABLE2_METRICS = (
+    "max_response_deg",
+    "overshoot_pct",
+    "delay_time_s",
+    "rise_time_s",
+    "peak_time_s",
+    "settling_time_s",
+)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One (mode, scenario, controller) cell, run over all seeds.
+
+    ``make`` builds a fresh controller for a seed (it may pre-train); ``key`` identifies the
+    controller's full configuration for the cache.
+    """
+
+    mode: str
+    scenario: str
+    label: str
+    rudder: str
+    make: Callable[[int], Any] = field(compare=False, repr=False)
+    key: str = ""
+    dt: float = 0.01
+
+
+def _pid_job(mode: str, scenario: str, spec: str, rudder: str) -> Job:
+    ship = ShipModel()
+
+    def make(seed: int) -> Any:
+        return make_controller(spec, ship=ship, rudder=RUDDER_PRESETS[rudder])
+
+    return Job(mode, scenario, spec, rudder, make, key=spec)
+
+
+def default_jobs() -> list[Job]:
+    """The jobs of the reproduction (PID part; learning controllers add theirs)."""
+    jobs = []
+    for sc in ("turn-90", "narrow-river"):
+        jobs.append(_pid_job("paper", sc, "pid-paper", "unlimited"))
+    for sc in ("turn-90-long", "narrow-river-long"):
+        for spec in ("pid-paper", "pid-fast"):
+            jobs.append(_pid_job("realistic", sc, spec, "fast"))
+    return jobs
+
+
+def _run_key(job: Job, seed: int) -> str:
+    ident = json.dumps(
+        {
+            "v": RUN_FORMAT_VERSION,
+            "adpilot": __version__,
+            "mode": job.mode,
+            "scenario": job.scenario,
+            "label": job.label,
+            "key": job.key,
+            "rudder": job.rudder,
+            "seed": seed,
+            "dt": job.dt,
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(ident.encode()).hexdigest()[:16]
+
+
+def _run_path(out: Path, job: Job, seed: int) -> Path:
+    return out / "runs" / job.mode / job.scenario / job.label / f"seed{seed:03d}-{_run_key(job, seed)}.npz"
+
+
+def _save_run(path: Path, result, legs: list[dict], key: str) -> None:
+    import io
+
+    buf = io.BytesIO()
+    meta = {
+        "format_version": RUN_FORMAT_VERSION,
+        "key": key,
+        "legs": legs,
+        "events": list(result.events),
+        "config": result.config,
+    }
+    np.savez_compressed(
+        buf,
+        t=result.t,
+        heading=result.heading,
+        reference=result.reference,
+        rudder=result.rudder,
+        rudder_cmd=result.rudder_cmd,
+        meta=np.array(json.dumps(json_clean(meta))),
+    )
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _load_run(path: Path, key: str) -> dict | None:
+    """Load a cached run; None if missing, stale or invalid (it is then recomputed)."""
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            if meta.get("format_version") != RUN_FORMAT_VERSION or meta.get("key") != key:
+                return None
+            data = {k: np.array(z[k]) for k in ("t", "heading", "reference", "rudder", "rudder_cmd")}
+    except (OSError, ValueError, KeyError, json.JSONDecodeError):
+        return None
+    n = data["t"].shape[0]
+    if any(v.shape != (n,) for v in data.values()):
+        return None
+    for leg in meta["legs"]:
+        for k in LEG_METRIC_NAMES:
+            if leg.get(k) is None:
+                leg[k] = math.nan
+    data["legs"] = meta["legs"]
+    data["events"] = meta["events"]
+    return data
+
+
+def _progress(msg: str, stream=None) -> None:
+    stream = stream if stream is not None else sys.stderr
+    print(msg, file=stream, flush=True)
+
+
+def run_jobs(jobs: list[Job], seeds: list[int], out: Path, quiet: bool = False) -> dict[tuple, list[dict]]:
+    """Run (or load from cache) every job × seed; return runs keyed by (mode, scenario, label)."""
+    total = len(jobs) * len(seeds)
+    done = 0
+    t0 = time.monotonic()
+    runs: dict[tuple, list[dict]] = {}
+    for job in jobs:
+        sc = SCENARIOS[job.scenario]
+        lst = []
+        for seed in seeds:
+            path = _run_path(out, job, seed)
+            key = _run_key(job, seed)
+            data = _load_run(path, key)
+            cached = data is not None
+            if data is None:
+                ctrl = job.make(seed)
+                res = simulate(
+                    ctrl,
+                    sc,
+                    rudder=RUDDER_PRESETS[job.rudder],
+                    disturbance=DISTURBANCE_PRESETS["default"],
+                    dt=job.dt,
+                    seed=seed,
+                    reset_controller=getattr(ctrl, "reset_on_simulate", True),
+                )
+                legs = leg_metrics(res)
+                _save_run(path, res, legs, key)
+                data = _load_run(path, key)
+                assert data is not None
+            lst.append(data)
+            done += 1
+            if not quiet:
+                el = time.monotonic() - t0
+                _progress(
+                    f"[{done:4d}/{total}] {job.mode:9s} {job.scenario:18s} {job.label:22s} seed {seed:3d}"
+                    f"{' (cached)' if cached else ''}  {el:6.1f} s"
+                )
+        runs[(job.mode, job.scenario, job.label)] = lst
+    return runs
+
+
+def _stats(values: list[float]) -> tuple[float, float, float, int]:
+    v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return math.nan, math.nan, math.nan, 0
+    return float(np.median(v)), float(np.percentile(v, 10)), float(np.percentile(v, 90)), int(v.size)
+
+
+def table_rows(runs: dict[tuple, list[dict]], n_seeds: int) -> list[dict[str, Any]]:
+    """Rows of table2.csv: one per (mode, scenario, leg, controller, metric)."""
+    rows = []
+    for (mode, scenario, label), lst in runs.items():
+        n_legs = len(lst[0]["legs"])
+        col = PAPER_COLUMN.get(label)
+        for leg in range(n_legs):
+            for metric in LEG_METRIC_NAMES:
+                med, p10, p90, nv = _stats([r["legs"][leg][metric] for r in lst])
+                paper = ""
+                if mode == "paper" and scenario == "turn-90" and leg == 0 and col in PAPER_TABLE2:
+                    paper = PAPER_TABLE2[col].get(metric, "")
+                rows.append(
+                    dict(
+                        mode=mode,
+                        scenario=scenario,
+                        leg=leg,
+                        controller=label,
+                        metric=metric,
+                        paper_value=paper,
+                        median=med,
+                        p10=p10,
+                        p90=p90,
+                        n_seeds=n_seeds,
+                        n_valid=nv,
+                    )
+                )
+    return rows
+
+
+TABLE_COLUMNS = (
+    "mode",
+    "scenario",
+    "leg",
+    "controller",
+    "metric",
+    "paper_value",
+    "median",
+    "p10",
+    "p90",
+    "n_seeds",
+    "n_valid",
+)
+
+
+def _f(x: Any, nd: int = 3) -> str:
+    if x == "" or x is None:
+        return ""
+    if isinstance(x, float) and math.isnan(x):
+        return "—"
+    return f"{x:.{nd}f}"
+
+
+def table_markdown(rows: list[dict[str, Any]]) -> str:
+    """table2.md: the paper's Table 2 metrics side by side with ours, per mode/scenario/leg."""
+    lines = [
+        "# Table 2, reproduced",
+        "",
+        "Median [p10, p90] over seeds; `n_valid/n_seeds` where some runs gave no value (NaN: never "
+        "reached / never settled). Paper values only exist for S1 (`turn-90`) in paper mode.",
+        "",
+    ]
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        if r["metric"] in TABLE2_METRICS:
+            groups.setdefault((r["mode"], r["scenario"], r["leg"]), []).append(r)
+    for (mode, sc, leg), rs in groups.items():
+        ctrls = list(dict.fromkeys(r["controller"] for r in rs))
+        lines.append(f"## {mode} mode, {sc}, leg {leg}")
+        lines.append("")
+        head = "| metric |" + "".join(f" {c} |" for c in ctrls)
+        has_paper = any(r["paper_value"] != "" for r in rs)
+        if has_paper:
+            head += " paper PID | paper adaptive ADHDP |"
+        lines.append(head)
+        lines.append("|---" * (1 + len(ctrls) + (2 if has_paper else 0)) + "|")
+        for m in TABLE2_METRICS:
+            cells = []
+            for c in ctrls:
+                r = next(x for x in rs if x["controller"] == c and x["metric"] == m)
+                cell = f"{_f(r['median'])} [{_f(r['p10'])}, {_f(r['p90'])}]"
+                if r["n_valid"] < r["n_seeds"]:
+                    cell += f" ({r['n_valid']}/{r['n_seeds']})"
+                cells.append(cell)
+            line = f"| {m} |" + "".join(f" {c} |" for c in cells)
+            if has_paper:
+                line += f" {_f(PAPER_TABLE2['pid'][m], 4)} | {_f(PAPER_TABLE2['parallel'][m], 4)} |"
+            lines.append(line)
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _band(label: str, t: np.ndarray, curves: np.ndarray, stride: int) -> Band:
+    return Band(
+        label=label,
+        t=t[::stride],
+        median=np.median(curves, axis=0)[::stride],
+        p10=np.percentile(curves, 10, axis=0)[::stride],
+        p90=np.percentile(curves, 90, axis=0)[::stride],
+    )
+
+
+#: figure name → (scenario by mode, controller labels, title)
+FIGURES: dict[str, tuple[dict[str, str], tuple[str, ...], str]] = {
+    "fig5": ({"paper": "turn-90", "realistic": "turn-90-long"}, ("pid-paper", "pid-fast"), "Fig. 5: 90° course change"),
+    "fig6": (
+        {"paper": "narrow-river", "realistic": "narrow-river-long"},
+        ("pid-paper", "pid-fast"),
+        "Fig. 6: narrow-river sequence",
+    ),
+}
+
+
+def write_figures(runs: dict[tuple, list[dict]], out: Path, n_seeds: int, figures=None) -> list[str]:
+    """fig*.png (paper mode) and fig*_realistic.png, each with its CSV."""
+    written = []
+    figures = figures if figures is not None else FIGURES
+    for name, (scen, labels, title) in figures.items():
+        for mode in ("paper", "realistic"):
+            sc = scen[mode]
+            present = [lab for lab in labels if (mode, sc, lab) in runs]
+            if not present:
+                continue
+            first = runs[(mode, sc, present[0])][0]
+            t = first["t"]
+            stride = max(1, round(0.1 / float(t[1] - t[0])))
+            hb, rb = [], []
+            cols: dict[str, np.ndarray] = {
+                "t_s": t[::stride],
+                "reference_deg": np.degrees(first["reference"])[::stride],
+            }
+            for lab in present:
+                lst = runs[(mode, sc, lab)]
+                n = min(r["t"].size for r in lst)
+                H = np.degrees(np.array([r["heading"][:n] for r in lst]))
+                R = np.degrees(np.array([r["rudder"][:n] for r in lst]))
+                tb = t[:n]
+                h, rr = _band(lab, tb, H, stride), _band(lab, tb, R, stride)
+                hb.append(h)
+                rb.append(rr)
+                m = h.t.size
+                for suffix, arr in (
+                    ("heading_median_deg", h.median),
+                    ("heading_p10_deg", h.p10),
+                    ("heading_p90_deg", h.p90),
+                    ("rudder_median_deg", rr.median),
+                    ("rudder_p10_deg", rr.p10),
+                    ("rudder_p90_deg", rr.p90),
+                ):
+                    full = np.full(cols["t_s"].size, np.nan)
+                    full[:m] = arr
+                    cols[f"{lab}_{suffix}"] = full
+            stem = name if mode == "paper" else f"{name}_realistic"
+            plot_bands(
+                hb,
+                rb,
+                cols["t_s"],
+                cols["reference_deg"],
+                out / f"{stem}.png",
+                f"{title} — {mode} mode ({sc}, rudder {'unlimited' if mode == 'paper' else 'fast'})",
+                n_seeds,
+            )
+            header = list(cols)
+            write_csv(out / f"{stem}.csv", header, zip(*[cols[h] for h in header], strict=True))
+            written += [f"{stem}.png", f"{stem}.csv"]
+    return written
+
+
+def reproduce(
+    out: str | Path, *, seeds: int = 20, quick: bool = False, quiet: bool = False, jobs: list[Job] | None = None
+) -> dict[str, Any]:
+    """Run the reproduction into ``out``; return a summary (files written, timings)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    n = 3 if quick else seeds
+    seed_list = list(range(n))
+    t0 = time.monotonic()
+    jobs = jobs if jobs is not None else default_jobs()
+    runs = run_jobs(jobs, seed_list, out, quiet=quiet)
+    rows = table_rows(runs, n)
+    write_csv(out / "table2.csv", TABLE_COLUMNS, ([r[c] for c in TABLE_COLUMNS] for r in rows))
+    atomic_write_text(out / "table2.md", table_markdown(rows))
+    files = ["table2.csv", "table2.md", *write_figures(runs, out, n)]
+    elapsed = time.monotonic() - t0
+    summary = {"seeds": n, "quick": quick, "elapsed_s": elapsed, "files": files}
+    atomic_write_text(out / "summary.json", json.dumps(json_clean(summary), indent=2) + "\n")
+    return summary

@@ -1,0 +1,68 @@
+"""Write the files of one simulation run (``adpilot simulate``)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..io import atomic_write_text, dumps_toml, write_csv, write_json
+from ..metrics import leg_metrics
+from .figures import plot_run
+
+__all__ = ["TRACE_COLUMNS", "write_run"]
+
+TRACE_COLUMNS = ("t_s", "heading_deg", "reference_deg", "rudder_cmd_deg", "rudder_deg", "yaw_rate_degps", "sway_mps")
+
+
+def trace_rows(result) -> np.ndarray:
+    """The trace as an array with :data:`TRACE_COLUMNS`."""
+    return np.column_stack(
+        [
+            result.t,
+            np.degrees(result.heading),
+            np.degrees(result.reference),
+            np.degrees(result.rudder_cmd),
+            np.degrees(result.rudder),
+            np.degrees(result.yaw_rate),
+            result.sway,
+        ]
+    )
+
+
+def write_run(result, out: str | Path, *, mode: str, settling_band: float = 0.02) -> dict[str, Any]:
+    """Write metrics.json, trace.csv, config.toml and figure.png into ``out``; return the metrics."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    legs = leg_metrics(result, settling_band=settling_band)
+    meta = {
+        "adpilot_version": __version__,
+        "format_version": 1,
+        "mode": mode,
+        "controller": result.config["controller"].get("name"),
+        "scenario": result.config["scenario"]["name"],
+        "rudder": result.config["rudder"]["name"],
+        "seed": result.seed,
+        "settling_band": settling_band,
+        "events": list(result.events),
+        "legs": legs,
+    }
+    write_json(out / "metrics.json", meta)
+    rows = trace_rows(result)
+    write_csv(out / "trace.csv", TRACE_COLUMNS, (tuple(float(x) for x in r) for r in rows))
+    cfg = dict(result.config)
+    cfg["mode"] = {"name": mode, "settling_band": settling_band}
+    atomic_write_text(out / "config.toml", dumps_toml(cfg))
+    title = f"{meta['controller']} on {meta['scenario']}, rudder {meta['rudder']} ({mode} mode), seed {result.seed}"
+    plot_run(result, out / "figure.png", title=title)
+    return meta
+
+
+def fmt(x: float, nd: int = 4) -> str:
+    """Format a metric for tables ('—' for NaN)."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    return f"{x:.{nd}f}"

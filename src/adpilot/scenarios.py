@@ -1,0 +1,187 @@
+"""Heading set-point scenarios: a registry and TOML loading.
+
+A scenario is a list of timed heading set-points (the first at t = 0), a duration and an
+initial heading. Each set-point starts a *leg*, which lasts until the next set-point (or the
+end); metrics are computed per leg.
+
+Registered (paper Section 5.2):
+
+- ``turn-90`` (S1): 0 → 90° at t = 0, 50 s.
+- ``narrow-river`` (S2): 90° for 0–50 s, 0° for 50–100 s, 90° for 100–150 s, from 0°.
+- ``turn-90-long``: S1 over 300 s (for a real rudder).
+- ``narrow-river-long``: S2 with 150 s legs (3 × 150 s).
+
+TOML schema::
+
+    [scenario]
+    name = "dogleg"
+    duration_s = 200.0
+    initial_heading_deg = 0.0       # optional, default 0
+    [[scenario.setpoint]]
+    t_s = 0.0
+    heading_deg = 45.0
+    [[scenario.setpoint]]
+    t_s = 100.0
+    heading_deg = -30.0
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError, check_finite_positive
+
+__all__ = ["SCENARIOS", "Scenario", "get_scenario", "load_scenario", "scenario_from_mapping"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Timed heading set-points.
+
+    Parameters
+    ----------
+    name : str
+    setpoints : tuple of (float, float)
+        ``(t_s, heading_rad)`` pairs, strictly increasing in time, the first at t = 0.
+    duration_s : float
+        Length of the run [s], greater than the last set-point time.
+    initial_heading_rad : float
+        Heading at t = 0 [rad].
+    """
+
+    name: str
+    setpoints: tuple[tuple[float, float], ...]
+    duration_s: float
+    initial_heading_rad: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_finite_positive("scenario.duration_s", self.duration_s)
+        if not self.setpoints:
+            raise ConfigError("scenario.setpoint", [], "at least one set-point is required")
+        times = [t for t, _ in self.setpoints]
+        if times[0] != 0.0:
+            raise ConfigError("scenario.setpoint[0].t_s", times[0], "the first set-point must be at t_s = 0")
+        for i in range(1, len(times)):
+            if not times[i] > times[i - 1]:
+                raise ConfigError(
+                    f"scenario.setpoint[{i}].t_s", times[i], f"must be > {times[i - 1]:g} (strictly increasing)"
+                )
+        if not times[-1] < self.duration_s:
+            raise ConfigError(
+                "scenario.duration_s", self.duration_s, f"must be > the last set-point time {times[-1]:g}"
+            )
+        for i, (_, h) in enumerate(self.setpoints):
+            if not math.isfinite(h):
+                raise ConfigError(f"scenario.setpoint[{i}].heading_deg", h, "must be finite")
+
+    @property
+    def legs(self) -> list[tuple[float, float, float]]:
+        """``(t_start, t_end, setpoint_rad)`` of each leg."""
+        out = []
+        for i, (t, h) in enumerate(self.setpoints):
+            t_end = self.setpoints[i + 1][0] if i + 1 < len(self.setpoints) else self.duration_s
+            out.append((t, t_end, h))
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """TOML-ready mapping (degrees at the edge)."""
+        return {
+            "name": self.name,
+            "duration_s": self.duration_s,
+            "initial_heading_deg": math.degrees(self.initial_heading_rad),
+            "setpoint": [{"t_s": t, "heading_deg": math.degrees(h)} for t, h in self.setpoints],
+        }
+
+
+def _deg_setpoints(*pairs: tuple[float, float]) -> tuple[tuple[float, float], ...]:
+    return tuple((float(t), math.radians(h)) for t, h in pairs)
+
+
+SCENARIOS: dict[str, Scenario] = {
+    "turn-90": Scenario("turn-90", _deg_setpoints((0, 90)), 50.0),
+    "narrow-river": Scenario("narrow-river", _deg_setpoints((0, 90), (50, 0), (100, 90)), 150.0),
+    "turn-90-long": Scenario("turn-90-long", _deg_setpoints((0, 90)), 300.0),
+    "narrow-river-long": Scenario("narrow-river-long", _deg_setpoints((0, 90), (150, 0), (300, 90)), 450.0),
+}
+
+
+def _num(field: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ConfigError(field, v, "must be a number")
+    if not math.isfinite(v):
+        raise ConfigError(field, v, "must be finite")
+    return float(v)
+
+
+def scenario_from_mapping(data: Any) -> Scenario:
+    """Build a scenario from the ``[scenario]`` table of a TOML document."""
+    if not isinstance(data, dict):
+        raise ConfigError("scenario", data, "must be a table")
+    allowed = {"name", "duration_s", "initial_heading_deg", "setpoint"}
+    for k in data:
+        if k not in allowed:
+            raise ConfigError(f"scenario.{k}", data[k], f"unknown key; allowed: {sorted(allowed)}")
+    for k in ("duration_s", "setpoint"):
+        if k not in data:
+            raise ConfigError(f"scenario.{k}", None, "missing required key")
+    sps = data["setpoint"]
+    if not isinstance(sps, list) or not sps:
+        raise ConfigError("scenario.setpoint", sps, "must be a non-empty array of tables")
+    pairs = []
+    for i, sp in enumerate(sps):
+        if not isinstance(sp, dict):
+            raise ConfigError(f"scenario.setpoint[{i}]", sp, "must be a table with t_s and heading_deg")
+        for k in sp:
+            if k not in ("t_s", "heading_deg"):
+                raise ConfigError(f"scenario.setpoint[{i}].{k}", sp[k], "unknown key; allowed: ['heading_deg', 't_s']")
+        for k in ("t_s", "heading_deg"):
+            if k not in sp:
+                raise ConfigError(f"scenario.setpoint[{i}].{k}", None, "missing required key")
+        pairs.append(
+            (
+                _num(f"scenario.setpoint[{i}].t_s", sp["t_s"]),
+                math.radians(_num(f"scenario.setpoint[{i}].heading_deg", sp["heading_deg"])),
+            )
+        )
+    name = data.get("name", "custom")
+    if not isinstance(name, str) or not name:
+        raise ConfigError("scenario.name", name, "must be a non-empty string")
+    return Scenario(
+        name=name,
+        setpoints=tuple(pairs),
+        duration_s=_num("scenario.duration_s", data["duration_s"]),
+        initial_heading_rad=math.radians(_num("scenario.initial_heading_deg", data.get("initial_heading_deg", 0.0))),
+    )
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load a scenario from a TOML file with a ``[scenario]`` table."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("scenario", str(path), "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("scenario", str(path), f"cannot be read ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("scenario", str(path), f"is not valid TOML ({exc})") from None
+    extra = set(data) - {"scenario"}
+    if extra:
+        k = sorted(extra)[0]
+        raise ConfigError(k, data[k], "unknown table; a scenario file holds only [scenario]")
+    if "scenario" not in data:
+        raise ConfigError("scenario", None, "missing [scenario] table")
+    return scenario_from_mapping(data["scenario"])
+
+
+def get_scenario(name_or_path: str) -> Scenario:
+    """A registered scenario by name, or one loaded from a ``.toml`` path."""
+    if name_or_path in SCENARIOS:
+        return SCENARIOS[name_or_path]
+    if name_or_path.endswith(".toml") or Path(name_or_path).exists():
+        return load_scenario(name_or_path)
+    raise ConfigError("scenario", name_or_path, f"unknown scenario; allowed: {sorted(SCENARIOS)} or a .toml file")

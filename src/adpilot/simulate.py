@@ -1,0 +1,282 @@
+"""The simulator: one function, an immutable result.
+
+:func:`simulate` runs a ship, an actuator, a disturbance and a controller through a scenario.
+The plant is integrated with step ``dt`` (exact ZOH by default, or RK4); the controller acts every
+``control_period_s`` (an integer multiple of ``dt``) and its command is held in between; the
+actuator updates the applied rudder every ``dt``. The seed is split with ``SeedSequence`` into
+one generator for the noise and one for the controller, so the same seed gives bit-identical
+results and no global RNG is touched.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .actuator import RUDDER_PRESETS, RudderLimits, actuator_step
+from .control.base import Controller, Observation, utility_eq28, wrap_angle
+from .disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from .errors import ConfigError, check_finite_positive
+from .integrate import rk4_step, zoh_discretise
+from .scenarios import Scenario
+from .ship.model import ShipModel
+
+__all__ = ["SimResult", "simulate", "spawn_generators"]
+
+_INTEGRATORS = ("zoh", "rk4")
+
+
+def spawn_generators(seed: int, n: int = 2) -> list[np.random.Generator]:
+    """``n`` independent generators from one seed: [noise, controller, ...]."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Result of one simulation (arrays are read-only; SI units, radians).
+
+    Attributes
+    ----------
+    t : ndarray (n+1,)
+        Time [s].
+    states : ndarray (n+1, 3)
+        [v m/s, r rad/s, ψ rad] (ψ not wrapped).
+    reference : ndarray (n+1,)
+        Heading set-point [rad].
+    rudder_cmd, rudder : ndarray (n+1,)
+        Commanded and applied rudder [rad] held over [t_k, t_k+1] (last sample repeated).
+    utility : ndarray (n+1,)
+        γ of eq (28) from the heading error and its rate.
+    legs : tuple of (t_start, t_end, setpoint_rad)
+    seed : int
+    config : dict
+        The resolved configuration (TOML-ready).
+    diagnostics : dict of ndarray
+        Per-control-step diagnostics returned by the controller's ``learn`` (may be empty).
+    events : tuple of str
+        Notable events (e.g. divergence), in order.
+    """
+
+    t: np.ndarray
+    states: np.ndarray
+    reference: np.ndarray
+    rudder_cmd: np.ndarray
+    rudder: np.ndarray
+    utility: np.ndarray
+    legs: tuple[tuple[float, float, float], ...]
+    seed: int
+    config: dict[str, Any]
+    diagnostics: dict[str, np.ndarray] = field(default_factory=dict)
+    events: tuple[str, ...] = ()
+
+    @property
+    def heading(self) -> np.ndarray:
+        """ψ [rad]."""
+        return self.states[:, 2]
+
+    @property
+    def yaw_rate(self) -> np.ndarray:
+        """R [rad/s]."""
+        return self.states[:, 1]
+
+    @property
+    def sway(self) -> np.ndarray:
+        """V [m/s]."""
+        return self.states[:, 0]
+
+    @property
+    def error(self) -> np.ndarray:
+        """Heading error wrap(reference − ψ) [rad]."""
+        return np.angle(np.exp(1j * (self.reference - self.heading)))
+
+
+def simulate(
+    controller: Controller,
+    scenario: Scenario,
+    *,
+    ship: ShipModel | None = None,
+    rudder: RudderLimits | None = None,
+    disturbance: WhiteNoise | None = None,
+    dt: float = 0.01,
+    control_period_s: float | None = None,
+    integrator: str = "zoh",
+    seed: int = 0,
+    reset_controller: bool = True,
+    callback: Callable[[int, Observation, float], bool] | None = None,
+) -> SimResult:
+    """Simulate one closed-loop run.
+
+    Parameters
+    ----------
+    controller : Controller
+        Its context's ``control_period_s`` is used unless ``control_period_s`` is given.
+    scenario : Scenario
+        Set-points and duration.
+    ship : ShipModel, optional
+        Paper ship (Table 1) by default.
+    rudder : RudderLimits, optional
+        ``unlimited`` by default (paper mode).
+    disturbance : WhiteNoise, optional
+        The ``default`` preset by default.
+    dt : float
+        Integration step [s].
+    control_period_s : float, optional
+        Control period [s], a multiple of ``dt`` (within 1e-9 relative).
+    integrator : {"zoh", "rk4"}
+        Exact zero-order hold (default) or RK4 with the inputs held over the step.
+    seed : int
+        Split into [noise, controller] generators by ``SeedSequence``.
+    reset_controller : bool
+        Call ``controller.reset(rng)`` first (False keeps a pre-trained controller's state
+        but still resets nothing; the controller decides what ``reset`` keeps).
+    callback : callable, optional
+        ``callback(k, obs, command) -> bool`` at each control instant; return True to stop early.
+
+    Returns
+    -------
+    SimResult
+    """
+    ship = ship if ship is not None else ShipModel()
+    rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
+    disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
+    dt = check_finite_positive("simulation.dt_s", dt)
+    if integrator not in _INTEGRATORS:
+        raise ConfigError("simulation.integrator", integrator, f"must be one of {list(_INTEGRATORS)}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigError("seed", seed, "must be a non-negative integer")
+    tc = controller.context.control_period_s if control_period_s is None else control_period_s
+    tc = check_finite_positive("simulation.control_period_s", tc)
+    m_ratio = tc / dt
+    m = round(m_ratio)
+    if m < 1 or abs(m_ratio - m) > 1e-9 * max(1.0, m_ratio):
+        raise ConfigError("simulation.control_period_s", tc, f"must be a positive multiple of dt = {dt:g}")
+    n = round(scenario.duration_s / dt)
+
+    rng_noise, rng_ctrl = spawn_generators(int(seed), 2)
+    w = disturbance.sample(rng_noise, n, dt)
+    if reset_controller:
+        controller.reset(rng_ctrl)
+
+    # set-point schedule on the step grid
+    change_steps = [round(ts / dt) for ts, _ in scenario.setpoints]
+    ref = np.empty(n + 1)
+    for i, (_, h) in enumerate(scenario.setpoints):
+        end = change_steps[i + 1] if i + 1 < len(change_steps) else n + 1
+        ref[change_steps[i] : end] = h
+
+    A, B = ship.A, ship.B
+    if integrator == "zoh":
+        Phi, G = zoh_discretise(A, np.column_stack([B, np.eye(3)]), dt)
+        p = Phi.tolist()
+        gb = G[:, 0].tolist()
+        ge = G[:, 1:].tolist()
+    X = np.empty((n + 1, 3))
+    cmd_arr = np.empty(n + 1)
+    app_arr = np.empty(n + 1)
+    v, r, psi = 0.0, 0.0, scenario.initial_heading_rad
+    X[0] = (v, r, psi)
+    amax, rmax, tau = rudder.max_angle_rad, rudder.max_rate_radps, rudder.servo_time_constant_s
+    unlimited = rudder.unlimited
+    applied = 0.0
+    cmd = 0.0
+    prev_obs: Observation | None = None
+    diag: dict[str, list[float]] = {}
+    events: list[str] = []
+    n_run = n
+    wl = w.tolist()
+
+    def f(x: np.ndarray, u: float, wk: np.ndarray) -> np.ndarray:
+        return A @ x + B * u + wk
+
+    for k in range(n):
+        if k % m == 0:
+            rk = ref[k]
+            e = wrap_angle(rk - psi)
+            obs = Observation(k * dt, psi, r, v, rk, 0.0, e, -r)
+            if prev_obs is not None:
+                d = controller.learn(prev_obs, applied, utility_eq28(e, -r), obs)
+                for key, val in d.items():
+                    diag.setdefault(key, []).append(val)
+                if "diverged" in d and d["diverged"] and not any(ev.startswith("diverged") for ev in events):
+                    events.append(f"diverged at t = {k * dt:.3f} s")
+            cmd = controller.act(obs)
+            if not math.isfinite(cmd):
+                events.append(f"non-finite rudder command at t = {k * dt:.3f} s; run stopped")
+                n_run = k
+                break
+            prev_obs = obs
+            if callback is not None and callback(k, obs, cmd):
+                events.append(f"stopped by callback at t = {k * dt:.3f} s")
+                n_run = k
+                break
+        applied = cmd if unlimited else actuator_step(applied, cmd, dt, amax, rmax, tau)
+        cmd_arr[k] = cmd
+        app_arr[k] = applied
+        wk = wl[k]
+        if integrator == "zoh":
+            v, r, psi = (
+                p[0][0] * v + p[0][1] * r + gb[0] * applied + ge[0][0] * wk[0] + ge[0][1] * wk[1] + ge[0][2] * wk[2],
+                p[1][0] * v + p[1][1] * r + gb[1] * applied + ge[1][0] * wk[0] + ge[1][1] * wk[1] + ge[1][2] * wk[2],
+                p[2][0] * v
+                + p[2][1] * r
+                + p[2][2] * psi
+                + gb[2] * applied
+                + ge[2][0] * wk[0]
+                + ge[2][1] * wk[1]
+                + ge[2][2] * wk[2],
+            )
+        else:
+            x = rk4_step(lambda xx, uu, _w=w[k]: f(xx, uu, _w), np.array([v, r, psi]), applied, dt)
+            v, r, psi = float(x[0]), float(x[1]), float(x[2])
+        X[k + 1] = (v, r, psi)
+        if not (math.isfinite(v) and math.isfinite(r) and math.isfinite(psi)):
+            events.append(f"non-finite state at t = {(k + 1) * dt:.3f} s; run stopped")
+            n_run = k + 1
+            break
+
+    last = n_run
+    cmd_arr[last] = cmd_arr[last - 1] if last > 0 else cmd
+    app_arr[last] = app_arr[last - 1] if last > 0 else applied
+    t = np.arange(last + 1) * dt
+    X = X[: last + 1]
+    ref = ref[: last + 1]
+    err = np.angle(np.exp(1j * (ref - X[:, 2])))
+    util = (4.0 * err + 4.0 * (-X[:, 1])) ** 2
+    config = {
+        "simulation": {
+            "dt_s": dt,
+            "control_period_s": tc,
+            "integrator": integrator,
+            "seed": int(seed),
+            "duration_s": scenario.duration_s,
+            "steps_run": last,
+        },
+        "ship": ship.particulars.to_dict(),
+        "rudder": rudder.to_dict(),
+        "disturbance": disturbance.to_dict(),
+        "scenario": scenario.to_dict(),
+        "controller": controller.config(),
+    }
+    return SimResult(
+        t=_frozen(t),
+        states=_frozen(X),
+        reference=_frozen(ref),
+        rudder_cmd=_frozen(cmd_arr[: last + 1]),
+        rudder=_frozen(app_arr[: last + 1]),
+        utility=_frozen(util),
+        legs=tuple(scenario.legs),
+        seed=int(seed),
+        config=config,
+        diagnostics={k: _frozen(np.asarray(v, dtype=float)) for k, v in diag.items()},
+        events=tuple(events),
+    )
