@@ -1,6 +1,5 @@
 import csv
 import json
-import math
 
 import numpy as np
 import pytest
@@ -18,9 +17,15 @@ def test_ship_json_paper(capsys):
     assert A.shape == (3, 3) and len(d["B"]) == 3
     # 4 significant figures against paper-reading.md §1
     for got, want in [
-        (A[0, 0], -0.03031305), (A[0, 1], -1.922150), (A[1, 0], -0.001344677), (A[1, 1], -0.1030762),
-        (d["B"][0], 0.09595095), (d["B"][1], -0.003695479),
-        (d["nomoto"]["K"], -0.44647), (d["nomoto"]["T1"], 239.33), (d["nomoto"]["T2"], 7.7393),
+        (A[0, 0], -0.03031305),
+        (A[0, 1], -1.922150),
+        (A[1, 0], -0.001344677),
+        (A[1, 1], -0.1030762),
+        (d["B"][0], 0.09595095),
+        (d["B"][1], -0.003695479),
+        (d["nomoto"]["K"], -0.44647),
+        (d["nomoto"]["T1"], 239.33),
+        (d["nomoto"]["T2"], 7.7393),
         (d["nomoto"]["T3"], 15.331),
     ]:
         assert got == pytest.approx(want, rel=5e-4)
@@ -34,8 +39,10 @@ def test_ship_json_other_ship(tmp_path, capsys):
     from adpilot.ship import ShipParticulars, state_space_dimensional
 
     p = tmp_path / "s.toml"
-    p.write_text("[ship]\nlength_m = 60.0\nbeam_m = 10.0\ndraught_m = 3.0\nblock_coefficient = 0.55\n"
-                 "displacement_m3 = 900.0\nspeed_mps = 5.0\nrudder_area_m2 = 4.0\n")
+    p.write_text(
+        "[ship]\nlength_m = 60.0\nbeam_m = 10.0\ndraught_m = 3.0\nblock_coefficient = 0.55\n"
+        "displacement_m3 = 900.0\nspeed_mps = 5.0\nrudder_area_m2 = 4.0\n"
+    )
     assert main(["ship", "--json", "--particulars", str(p)]) == 0
     d = json.loads(capsys.readouterr().out)
     A2, B2 = state_space_dimensional(ShipParticulars(60.0, 10.0, 3.0, 0.55, 900.0, 5.0, 4.0))
@@ -45,8 +52,21 @@ def test_ship_json_other_ship(tmp_path, capsys):
 
 def test_simulate_writes_files_and_reproduces_table2(tmp_path, capsys):
     out = tmp_path / "run"
-    rc = main(["simulate", "--controller", "pid-paper", "--scenario", "turn-90", "--rudder", "unlimited",
-               "--seed", "0", "--out", str(out)])
+    rc = main(
+        [
+            "simulate",
+            "--controller",
+            "pid-paper",
+            "--scenario",
+            "turn-90",
+            "--rudder",
+            "unlimited",
+            "--seed",
+            "0",
+            "--out",
+            str(out),
+        ]
+    )
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
     assert len(m["legs"]) == 1 and m["mode"] == "paper"
@@ -66,11 +86,15 @@ def test_simulate_writes_files_and_reproduces_table2(tmp_path, capsys):
 
 def test_simulate_custom_scenario_and_fast_rudder(tmp_path):
     sc = tmp_path / "sc.toml"
-    sc.write_text("[scenario]\nname = 'zig'\nduration_s = 200.0\n[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 20.0\n"
-                  "[[scenario.setpoint]]\nt_s = 100.0\nheading_deg = -20.0\n")
+    sc.write_text(
+        "[scenario]\nname = 'zig'\nduration_s = 200.0\n[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 20.0\n"
+        "[[scenario.setpoint]]\nt_s = 100.0\nheading_deg = -20.0\n"
+    )
     out = tmp_path / "run"
-    assert main(["simulate", "--controller", "pid-fast", "--scenario", str(sc), "--rudder", "fast",
-                 "--out", str(out)]) == 0
+    assert (
+        main(["simulate", "--controller", "pid-fast", "--scenario", str(sc), "--rudder", "fast", "--out", str(out)])
+        == 0
+    )
     m = json.loads((out / "metrics.json").read_text())
     assert [round(leg["setpoint_deg"]) for leg in m["legs"]] == [20, -20]
     assert all(leg["max_rudder_deg"] <= 35.0 + 1e-9 for leg in m["legs"])
@@ -79,14 +103,28 @@ def test_simulate_custom_scenario_and_fast_rudder(tmp_path):
 @pytest.mark.parametrize(
     "argv,fragment",
     [
-        (["simulate", "--controller", "pid-paper", "--scenario", "turn-90", "--rudder", "wooden", "--out", "x"],
-         "--rudder"),
-        (["simulate", "--controller", "nope", "--scenario", "turn-90", "--rudder", "fast", "--out", "x"],
-         "controller"),
-        (["simulate", "--controller", "pid-paper", "--scenario", "nope", "--rudder", "fast", "--out", "x"],
-         "scenario"),
-        (["simulate", "--controller", "pid-paper", "--scenario", "turn-90", "--rudder", "fast", "--seed", "-3",
-          "--out", "x"], "--seed"),
+        (
+            ["simulate", "--controller", "pid-paper", "--scenario", "turn-90", "--rudder", "wooden", "--out", "x"],
+            "--rudder",
+        ),
+        (["simulate", "--controller", "nope", "--scenario", "turn-90", "--rudder", "fast", "--out", "x"], "controller"),
+        (["simulate", "--controller", "pid-paper", "--scenario", "nope", "--rudder", "fast", "--out", "x"], "scenario"),
+        (
+            [
+                "simulate",
+                "--controller",
+                "pid-paper",
+                "--scenario",
+                "turn-90",
+                "--rudder",
+                "fast",
+                "--seed",
+                "-3",
+                "--out",
+                "x",
+            ],
+            "--seed",
+        ),
         (["ship", "--particulars", "/nonexistent/ship.toml"], "file not found"),
         (["reproduce", "--out", "x", "--seeds", "0"], "--seeds"),
         (["fly"], "invalid choice"),
@@ -103,14 +141,32 @@ def test_bad_input_one_line_exit_2(argv, fragment, capsys, tmp_path, monkeypatch
 
 def test_bad_particulars_file_exit_2(tmp_path, capsys):
     p = tmp_path / "s.toml"
-    p.write_text("[ship]\nlength_m = 60.0\nbeam_m = 70.0\ndraught_m = 3.0\nblock_coefficient = 0.55\n"
-                 "displacement_m3 = 900.0\nspeed_mps = 5.0\nrudder_area_m2 = 4.0\n")
+    p.write_text(
+        "[ship]\nlength_m = 60.0\nbeam_m = 70.0\ndraught_m = 3.0\nblock_coefficient = 0.55\n"
+        "displacement_m3 = 900.0\nspeed_mps = 5.0\nrudder_area_m2 = 4.0\n"
+    )
     assert main(["ship", "--particulars", str(p)]) == 2
     err = capsys.readouterr().err
     assert "ship.beam_m = 70.0" in err and "< length_m" in err and err.count("\n") == 1
 
 
 def test_dt_must_divide_control_period(tmp_path, capsys):
-    assert main(["simulate", "--controller", "pid-fast", "--scenario", "turn-90", "--rudder", "fast", "--dt",
-                 "0.03", "--out", str(tmp_path / "o")]) == 2
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                "pid-fast",
+                "--scenario",
+                "turn-90",
+                "--rudder",
+                "fast",
+                "--dt",
+                "0.03",
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 2
+    )
     assert "control_period_s" in capsys.readouterr().err

@@ -36,5 +36,5 @@ def test_seeded_and_zero():
     d = disturbance_preset("default")
     np.testing.assert_array_equal(d.sample(g1, 10, 0.01), d.sample(g2, 10, 0.01))
     assert not DISTURBANCE_PRESETS["none"].sample(np.random.default_rng(0), 5, 0.1).any()
-    with pytest.raises(ConfigError, match="disturbance.heading_rad_per_sqrt_s"):
+    with pytest.raises(ConfigError, match=r"disturbance.heading_rad_per_sqrt_s"):
         WhiteNoise(0.0, 0.0, -1.0)

@@ -33,10 +33,16 @@ def test_toml_round_trip(tmp_path):
     "body,fragment",
     [
         ("duration_s = 10.0\n[[scenario.setpoint]]\nt_s = 1.0\nheading_deg = 5.0\n", "setpoint[0].t_s"),
-        ("duration_s = 10.0\n[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 5.0\n"
-         "[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 6.0\n", "setpoint[1].t_s"),
-        ("duration_s = 1.0\n[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 5.0\n"
-         "[[scenario.setpoint]]\nt_s = 2.0\nheading_deg = 6.0\n", "scenario.duration_s"),
+        (
+            "duration_s = 10.0\n[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 5.0\n"
+            "[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 6.0\n",
+            "setpoint[1].t_s",
+        ),
+        (
+            "duration_s = 1.0\n[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 5.0\n"
+            "[[scenario.setpoint]]\nt_s = 2.0\nheading_deg = 6.0\n",
+            "scenario.duration_s",
+        ),
         ("duration_s = 10.0\nwind = 3\n[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 5.0\n", "scenario.wind"),
         ("[[scenario.setpoint]]\nt_s = 0.0\nheading_deg = 5.0\n", "scenario.duration_s"),
         ("duration_s = 10.0\n[[scenario.setpoint]]\nt_s = 0.0\n", "heading_deg"),

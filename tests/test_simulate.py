@@ -82,7 +82,8 @@ def test_open_loop_steady_turn_rate_is_nomoto_K():
     m = ShipModel()
     delta = math.radians(-2.0)
     sc = Scenario("hold", ((0.0, 0.0),), 2500.0)
-    r = simulate(Const(ControlContext(control_period_s=0.5), delta), sc, dt=0.5, disturbance=DISTURBANCE_PRESETS["none"])
+    ctrl = Const(ControlContext(control_period_s=0.5), delta)
+    r = simulate(ctrl, sc, dt=0.5, disturbance=DISTURBANCE_PRESETS["none"])
     assert r.yaw_rate[-1] == pytest.approx(m.nomoto.K * delta, rel=1e-4)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -133,11 +134,41 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     """``adpilot reproduce``: the paper, reproduced into a folder."""
     from .report.reproduce import reproduce
 
-    summary = reproduce(args.out, seeds=args.seeds, quick=args.quick, quiet=args.quiet)
+    summary = reproduce(
+        args.out,
+        seeds=args.seeds,
+        quick=args.quick,
+        quiet=args.quiet,
+        workers=args.jobs,
+        extra_controllers=tuple(args.controller or ()),
+    )
     print(
         f"reproduced with {summary['seeds']} seeds in {summary['elapsed_s']:.1f} s into {args.out}: "
         + ", ".join(summary["files"])
     )
+    return 0
+
+
+def cmd_train(args: argparse.Namespace) -> int:
+    """``adpilot train``: pre-train a learning controller and save it."""
+    from .disturbance import disturbance_preset
+    from .scenarios import get_scenario
+    from .train import train_controller
+
+    ship = _ship(args.particulars)
+    _, hist = train_controller(
+        args.controller,
+        get_scenario(args.scenario),
+        ship=ship,
+        rudder=_rudder(args.rudder),
+        episodes=args.episodes,
+        seed=args.seed,
+        out=args.out,
+        resume=args.resume,
+        disturbance=disturbance_preset(args.disturbance),
+        quiet=args.quiet,
+    )
+    print(f"trained {args.controller} for {len(hist)} episodes; saved to {args.out}")
     return 0
 
 
@@ -170,7 +201,32 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seeds", type=_pos_int, default=20, help="number of seeds (default 20)")
     s.add_argument("--quick", action="store_true", help="short smoke version (3 seeds)")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
+    s.add_argument(
+        "--jobs",
+        type=_pos_int,
+        default=min(2, os.cpu_count() or 1),
+        help="worker processes (default: up to 2); results do not depend on it",
+    )
+    s.add_argument(
+        "--controller",
+        action="append",
+        metavar="FILE",
+        help="also run a saved controller (.npz from adpilot train), in the mode of its rudder",
+    )
     s.set_defaults(func=cmd_reproduce)
+
+    s = sub.add_parser("train", help="pre-train a learning controller over episodes and save it (.npz)")
+    s.add_argument("--controller", required=True, help="learning controller preset (adhdp, parallel, rbf, ...)")
+    s.add_argument("--scenario", required=True)
+    s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
+    s.add_argument("--episodes", type=_pos_int, default=10)
+    s.add_argument("--seed", type=_nonneg_int, default=0)
+    s.add_argument("--particulars", metavar="FILE")
+    s.add_argument("--disturbance", default="default")
+    s.add_argument("--resume", action="store_true", help="continue an interrupted training run in --out")
+    s.add_argument("--quiet", action="store_true")
+    s.add_argument("--out", required=True, metavar="FILE.npz")
+    s.set_defaults(func=cmd_train)
 
     for hook in _EXTRA_COMMANDS:
         hook(sub)

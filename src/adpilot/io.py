@@ -50,17 +50,21 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
-def json_clean(obj: Any) -> Any:
-    """Make ``obj`` strict-JSON-ready: NaN/inf → None, NumPy → Python, tuples → lists."""
+def json_clean(obj: Any, keep_nonfinite: bool = False) -> Any:
+    """Make ``obj`` JSON-ready: NumPy → Python, tuples → lists, NaN/inf → None.
+
+    With ``keep_nonfinite`` NaN/inf stay floats (Python's ``json`` writes them as ``NaN`` and
+    ``Infinity``; used inside adpilot's own files, where configs may hold ``inf``).
+    """
     if isinstance(obj, Mapping):
-        return {str(k): json_clean(v) for k, v in obj.items()}
+        return {str(k): json_clean(v, keep_nonfinite) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [json_clean(v) for v in obj]
+        return [json_clean(v, keep_nonfinite) for v in obj]
     if isinstance(obj, np.ndarray):
-        return json_clean(obj.tolist())
+        return json_clean(obj.tolist(), keep_nonfinite)
     if isinstance(obj, (np.floating, float)):
         x = float(obj)
-        return x if math.isfinite(x) else None
+        return x if (keep_nonfinite or math.isfinite(x)) else None
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, np.bool_):

@@ -166,6 +166,8 @@ def simulate(
     w = disturbance.sample(rng_noise, n, dt)
     if reset_controller:
         controller.reset(rng_ctrl)
+    else:
+        controller.begin_episode()
 
     # set-point schedule on the step grid
     change_steps = [round(ts / dt) for ts, _ in scenario.setpoints]

@@ -39,8 +39,11 @@ def test_sign_convention_turns_toward_target():
 
 
 def test_closed_loop_reaches_target_with_real_rudder():
-    r = simulate(make_controller("pid-fast", rudder=rudder_preset("fast")), SCENARIOS["turn-90-long"],
-                 rudder=rudder_preset("fast"))
+    r = simulate(
+        make_controller("pid-fast", rudder=rudder_preset("fast")),
+        SCENARIOS["turn-90-long"],
+        rudder=rudder_preset("fast"),
+    )
     assert math.degrees(r.heading[-1]) == pytest.approx(90.0, abs=1.0)
 
 
@@ -55,8 +58,10 @@ def test_derivative_kick_area_is_kd_times_step_for_any_period():
 
 
 def test_derivative_on_measurement_has_no_kick():
-    c = PIDController(PIDConfig(kp=1.0, kd=50.0, derivative_on="measurement", filter_coefficient=math.inf),
-                      ControlContext(rudder_sign=1.0))
+    c = PIDController(
+        PIDConfig(kp=1.0, kd=50.0, derivative_on="measurement", filter_coefficient=math.inf),
+        ControlContext(rudder_sign=1.0),
+    )
     assert c.act(obs(0.5, 0.0)) == pytest.approx(0.5)
     assert c.act(obs(0.5, -0.01)) == pytest.approx(0.5 - 0.5)
 
@@ -88,9 +93,9 @@ def test_anti_windup_reduces_overshoot_under_saturation():
 
 
 def test_config_validation():
-    with pytest.raises(ConfigError, match="controller.derivative_on"):
+    with pytest.raises(ConfigError, match=r"controller.derivative_on"):
         PIDConfig(derivative_on="both")
-    with pytest.raises(ConfigError, match="controller.kp"):
+    with pytest.raises(ConfigError, match=r"controller.kp"):
         PIDConfig(kp=-1.0)
     with pytest.raises(ConfigError, match="filter_coefficient"):
         PIDConfig(derivative_on="error", filter_coefficient=math.inf)
@@ -104,7 +109,7 @@ def test_preset_file(tmp_path):
     c = make_controller(str(p))
     assert c.name == "mine" and c.context.control_period_s == 0.1 and c.cfg.kp == 3.0
     p.write_text('[controller]\ntype = "pid"\nkq = 3.0\n')
-    with pytest.raises(ConfigError, match="controller.kq"):
+    with pytest.raises(ConfigError, match=r"controller.kq"):
         make_controller(str(p))
 
 

@@ -20,8 +20,17 @@ def read_table(out):
 
 
 def test_files_and_columns(quick):
-    for name in ("table2.csv", "table2.md", "fig5.png", "fig5.csv", "fig6.png", "fig6.csv", "fig5_realistic.png",
-                 "fig6_realistic.png", "summary.json"):
+    for name in (
+        "table2.csv",
+        "table2.md",
+        "fig5.png",
+        "fig5.csv",
+        "fig6.png",
+        "fig6.csv",
+        "fig5_realistic.png",
+        "fig6_realistic.png",
+        "summary.json",
+    ):
         assert (quick / name).stat().st_size > 0, name
     rows = read_table(quick)
     assert tuple(rows[0]) == TABLE_COLUMNS
@@ -44,8 +53,8 @@ def test_resume_uses_cache_and_gives_identical_tables(quick, capsys):
     runs = sorted((quick / "runs").rglob("*.npz"))
     victim = runs[0]
     victim.write_bytes(b"garbage")  # a damaged cache entry is recomputed, not trusted
-    assert main(["reproduce", "--out", str(quick), "--quick"]) == 0
+    assert main(["reproduce", "--out", str(quick), "--quick", "--jobs", "1"]) == 0
     err = capsys.readouterr().err
-    assert err.count("(cached)") == len(runs) - 1
+    assert f"{len(runs)} runs: {len(runs) - 1} cached, 1 to simulate" in err
     assert (quick / "table2.csv").read_text() == before
     assert json.loads((quick / "summary.json").read_text())["seeds"] == 3

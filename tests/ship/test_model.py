@@ -117,8 +117,14 @@ def test_stability_criterion_agrees_with_eigenvalues(ship):
 
 def test_mass_matrix_check_flags_regressions_out_of_range():
     wide_barge = ShipParticulars(
-        length_m=5.0, beam_m=1.40625, draught_m=1.0546875, block_coefficient=0.5,
-        displacement_m3=3.7078857421875, speed_mps=1.0, rudder_area_m2=0.1648, radius_of_gyration_m=1.25,
+        length_m=5.0,
+        beam_m=1.40625,
+        draught_m=1.0546875,
+        block_coefficient=0.5,
+        displacement_m3=3.7078857421875,
+        speed_mps=1.0,
+        rudder_area_m2=0.1648,
+        radius_of_gyration_m=1.25,
     )
     assert not ShipModel(wide_barge).mass_matrix_positive_definite
     assert ShipModel().mass_matrix_positive_definite

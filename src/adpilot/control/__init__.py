@@ -16,3 +16,5 @@ __all__ = [
     "utility_eq28",
     "wrap_angle",
 ]
+
+from . import saved as _saved  # noqa: F401  (registers the .npz spec hook)

@@ -79,6 +79,9 @@ class Controller:
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Reset the per-episode state; ``rng`` drives any random initialisation."""
 
+    def begin_episode(self) -> None:
+        """Start a new episode keeping what was learned (called when not reset)."""
+
     def act(self, obs: Observation) -> float:
         """Commanded rudder [rad] for this control period."""
         raise NotImplementedError

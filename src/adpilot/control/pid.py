@@ -127,6 +127,9 @@ class PIDController(Controller):
         self.reset()
 
     def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
+        self.begin_episode()
+
+    def begin_episode(self) -> None:  # noqa: D102
         self._integral = 0.0
         self._filt = 0.0
 
@@ -151,4 +154,5 @@ class PIDController(Controller):
     def config(self) -> dict:  # noqa: D102
         d = asdict(self.cfg)
         d["type"] = "pid"
+        d["control_period_s"] = self.context.control_period_s
         return d

@@ -21,6 +21,16 @@ Presets
     from a hand-set start) to the six PID numbers of the paper's Table 2 with an unlimited rudder
     (paper-reading.md §4); ``adpilot tune --fit-targets`` repeats that fit. It reproduces the
     paper's PID column within 3 % in paper mode, and commands ~600° of rudder: paper mode only.
+``adhdp`` / ``adhdp-paper``
+    The working ADHDP heading controller (TD critic with bias, actor minimising Q, scaled
+    inputs, warm start onto a PD law, learning every 0.5 s) and the literal reading of the paper
+    (eqs 7–8 and 14–15 as printed, no biases, raw inputs, random weights, learning every 0.01 s).
+    ``adhdp-frozen`` is the working variant with learning switched off (its warm start alone),
+    ``adhdp-cold`` the working variant from random weights: ablations that show what learning adds.
+``rbf``
+    The adaptive RBF controller alone (eqs 17–23), control period 0.1 s.
+``parallel`` / ``parallel-paper``
+    Fig. 4 with the "lesser" selection rule, around ``adhdp`` / ``adhdp-paper``.
 ``pid-fast``
     kp = 2.0, ki = 0, kd = 40.0 (D on the measured yaw rate, no kick), conditional anti-windup,
     control period 0.05 s: hand-set by a coarse grid on ``turn-90-long`` with the ``fast``
@@ -76,15 +86,16 @@ CONTROLLER_PRESETS: dict[str, tuple[str, dict[str, Any], float]] = {
     ),
 }
 
-_FAMILIES: dict[str, Callable[[dict[str, Any], ControlContext], Controller]] = {}
+Builder = Callable[[dict[str, Any], ControlContext, ShipModel], Controller]
+_FAMILIES: dict[str, Builder] = {}
 
 
-def register_family(name: str, builder: Callable[[dict[str, Any], ControlContext], Controller]) -> None:
+def register_family(name: str, builder: Builder) -> None:
     """Register a controller family (``type`` in preset files)."""
     _FAMILIES[name] = builder
 
 
-def _build_pid(params: dict[str, Any], ctx: ControlContext) -> Controller:
+def _build_pid(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
     allowed = set(PIDConfig.__dataclass_fields__)
     for k in params:
         if k not in allowed:
@@ -113,7 +124,7 @@ def controller_from_mapping(
     if control_period_s is not None:
         period = control_period_s
     period = check_finite_positive("controller.control_period_s", 0.01 if period is None else period)
-    return _FAMILIES[family](params, _context(ship, rudder, period))
+    return _FAMILIES[family](params, _context(ship, rudder, period), ship)
 
 
 def load_controller_preset(path: str | Path) -> dict[str, Any]:
@@ -175,3 +186,72 @@ _SPEC_HOOKS: list[Callable[[str, ShipModel, RudderLimits, float | None], Control
 def register_spec_hook(hook: Callable[[str, ShipModel, RudderLimits, float | None], Controller | None]) -> None:
     """Register a resolver for other controller specs (e.g. saved learned controllers)."""
     _SPEC_HOOKS.append(hook)
+
+
+def _build_adhdp(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    from .adhdp_heading import ADHDPController, ADHDPHeadingConfig
+
+    return ADHDPController(ADHDPHeadingConfig.from_dict(params), ctx)
+
+
+def _build_rbf(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    from .rbf_adaptive import RBFAdaptiveConfig, RBFAdaptiveController
+
+    params = {k: v for k, v in params.items() if k != "g_resolved"}
+    return RBFAdaptiveController(RBFAdaptiveConfig.from_dict(params), ctx, g=float(ship.B[1]))
+
+
+def _build_parallel(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    from .parallel import ParallelController
+
+    params = dict(params)
+    allowed = {"name", "selection", "actor", "adaptive"}
+    for k in params:
+        if k not in allowed:
+            raise ConfigError(f"controller.{k}", params[k], f"unknown key for a parallel; allowed: {sorted(allowed)}")
+    actor = dict(params.get("actor", {}))
+    adaptive = dict(params.get("adaptive", {}))
+    for sub in (actor, adaptive):
+        sub.pop("type", None)
+        sub.pop("control_period_s", None)
+    return ParallelController(
+        _build_adhdp(actor, ctx, ship),
+        _build_rbf(adaptive, ctx, ship),
+        ctx,
+        selection=params.get("selection", "lesser"),
+        name=params.get("name", "parallel"),
+    )
+
+
+register_family("adhdp", _build_adhdp)
+register_family("rbf", _build_rbf)
+register_family("parallel", _build_parallel)
+
+#: The literal reading of the paper's ADHDP (eqs 7–8, 14–15 as printed; no bias, no input scaling,
+#: no warm start; learning every 0.01 s).
+ADHDP_PAPER = {
+    "name": "adhdp-paper",
+    "warm_start": "none",
+    "input_scale": [1.0, 1.0],
+    "agent": {
+        "critic_update": "paper",
+        "actor_objective": "half-q-squared",
+        "critic_bias": False,
+        "actor_bias": False,
+    },
+}
+
+_NO_LEARNING = {"actor_lr": {"initial": 0.0, "final": 0.0}, "critic_lr": {"initial": 0.0, "final": 0.0}}
+
+CONTROLLER_PRESETS.update(
+    {
+        "adhdp": ("adhdp", {"name": "adhdp"}, 0.5),
+        # ablations of the working variant: its warm start without learning, and no warm start
+        "adhdp-frozen": ("adhdp", {"name": "adhdp-frozen", "agent": _NO_LEARNING}, 0.5),
+        "adhdp-cold": ("adhdp", {"name": "adhdp-cold", "warm_start": "none"}, 0.5),
+        "adhdp-paper": ("adhdp", ADHDP_PAPER, 0.01),
+        "rbf": ("rbf", {"name": "rbf"}, 0.1),
+        "parallel": ("parallel", {"name": "parallel", "selection": "lesser", "actor": {"name": "adhdp"}}, 0.5),
+        "parallel-paper": ("parallel", {"name": "parallel-paper", "selection": "lesser", "actor": ADHDP_PAPER}, 0.01),
+    }
+)

@@ -84,7 +84,9 @@ def plot_bands(
     with plt.rc_context(_STYLE):
         fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True, height_ratios=[3, 2])
         ax1.plot(reference_t, reference_deg, "k--", lw=1.0, label="set-point")
-        lo, hi = float(np.min(reference_deg)) - 60.0, float(np.max(reference_deg)) + 60.0
+        starts = [float(b.median[0]) for b in heading]
+        lo = min(float(np.min(reference_deg)), *starts) - 20.0
+        hi = max(float(np.max(reference_deg)), *starts) + 45.0
         for b in heading:
             off = bool(np.any((b.median < lo) | (b.median > hi)))
             label = f"{b.label} (median{', leaves the plot' if off else ''})"
@@ -97,7 +99,12 @@ def plot_bands(
         for b in rudder:
             (line,) = ax2.plot(b.t, b.median, lw=1.2, label=b.label)
             ax2.fill_between(b.t, b.p10, b.p90, color=line.get_color(), alpha=0.2, lw=0)
-        ax2.set_ylabel("applied rudder δ [deg]")
+        peak = max((float(np.max(np.abs(b.median))) for b in rudder), default=0.0)
+        if peak > 1000.0:  # paper mode: derivative kicks of 10⁵ degrees; keep small angles readable
+            ax2.set_yscale("symlog", linthresh=10.0)
+            ax2.set_ylabel("applied rudder δ [deg] (symlog)")
+        else:
+            ax2.set_ylabel("applied rudder δ [deg]")
         ax2.set_xlabel("time t [s]")
         ax2.legend(loc="best", frameon=False, fontsize=8)
         save_figure(fig, path)

@@ -12,8 +12,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +54,7 @@ PAPER_TABLE2: dict[str, dict[str, float]] = {
 }
 
 #: Which paper column a controller label corresponds to.
-PAPER_COLUMN = {"pid-paper": "pid"}
+PAPER_COLUMN = {"pid-paper": "pid", "parallel": "parallel", "parallel-paper": "parallel"}
 
 TABLE2_METRICS = (
     "max_response_deg",
@@ -67,41 +66,94 @@ TABLE2_METRICS = (
 )
 
 
+PAPER_CONTROLLERS = (
+    "pid-paper",
+    "adhdp-paper",
+    "adhdp",
+    "adhdp-frozen",
+    "adhdp-cold",
+    "parallel-paper",
+    "parallel",
+    "rbf",
+)
+REALISTIC_CONTROLLERS = ("pid-paper", "pid-fast", *PAPER_CONTROLLERS[1:])
+MODE_SCENARIOS = {"paper": ("turn-90", "narrow-river"), "realistic": ("turn-90-long", "narrow-river-long")}
+MODE_RUDDER = {"paper": "unlimited", "realistic": "fast"}
+
+
 @dataclass(frozen=True)
 class Job:
     """One (mode, scenario, controller) cell, run over all seeds.
 
-    ``make`` builds a fresh controller for a seed (it may pre-train); ``key`` identifies the
-    controller's full configuration for the cache.
+    ``spec`` is what :func:`~adpilot.control.registry.make_controller` takes (a preset name or a
+    file); ``key`` identifies the controller's full configuration for the cache.
     """
 
     mode: str
     scenario: str
     label: str
+    spec: str
     rudder: str
-    make: Callable[[int], Any] = field(compare=False, repr=False)
     key: str = ""
     dt: float = 0.01
 
 
-def _pid_job(mode: str, scenario: str, spec: str, rudder: str) -> Job:
-    ship = ShipModel()
+def _spec_key(spec: str) -> str:
+    from ..control.registry import CONTROLLER_PRESETS
 
-    def make(seed: int) -> Any:
-        return make_controller(spec, ship=ship, rudder=RUDDER_PRESETS[rudder])
+    if spec in CONTROLLER_PRESETS:
+        return json.dumps(json_clean(CONTROLLER_PRESETS[spec], True), sort_keys=True)
+    p = Path(spec)
+    return hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else spec
 
-    return Job(mode, scenario, spec, rudder, make, key=spec)
 
+def default_jobs(extra_controllers: tuple[str, ...] = ()) -> list[Job]:
+    """The jobs of the reproduction; ``extra_controllers`` are saved-controller files or presets.
 
-def default_jobs() -> list[Job]:
-    """The jobs of the reproduction (PID part; learning controllers add theirs)."""
+    A saved controller runs in the mode of the rudder it was trained for (unlimited → paper).
+    """
     jobs = []
-    for sc in ("turn-90", "narrow-river"):
-        jobs.append(_pid_job("paper", sc, "pid-paper", "unlimited"))
-    for sc in ("turn-90-long", "narrow-river-long"):
-        for spec in ("pid-paper", "pid-fast"):
-            jobs.append(_pid_job("realistic", sc, spec, "fast"))
+    for mode, ctrls in (("paper", PAPER_CONTROLLERS), ("realistic", REALISTIC_CONTROLLERS)):
+        for sc in MODE_SCENARIOS[mode]:
+            for spec in ctrls:
+                jobs.append(Job(mode, sc, spec, spec, MODE_RUDDER[mode], key=_spec_key(spec)))
+    for spec in extra_controllers:
+        mode, label = _extra_mode(spec)
+        for sc in MODE_SCENARIOS[mode]:
+            jobs.append(Job(mode, sc, label, spec, MODE_RUDDER[mode], key=_spec_key(spec)))
     return jobs
+
+
+def _extra_mode(spec: str) -> tuple[str, str]:
+    if spec.endswith(".npz"):
+        from ..control.saved import read_meta
+
+        meta, _ = read_meta(spec)
+        limited = meta["rudder"].get("max_angle_rad") not in (None, float("inf"))
+        return ("realistic" if limited else "paper"), f"{Path(spec).stem} (saved)"
+    return "realistic", spec
+
+
+def run_one(job: Job, seed: int) -> tuple[Any, list[dict]]:
+    """Simulate one job for one seed: (result, leg metrics)."""
+    ctrl = make_controller(job.spec, ship=ShipModel(), rudder=RUDDER_PRESETS[job.rudder])
+    res = simulate(
+        ctrl,
+        SCENARIOS[job.scenario],
+        rudder=RUDDER_PRESETS[job.rudder],
+        disturbance=DISTURBANCE_PRESETS["default"],
+        dt=job.dt,
+        seed=seed,
+        reset_controller=getattr(ctrl, "reset_on_simulate", True),
+    )
+    return res, leg_metrics(res)
+
+
+def _worker(args: tuple[Job, int, str]) -> str:
+    job, seed, path = args
+    res, legs = run_one(job, seed)
+    _save_run(Path(path), res, legs, _run_key(job, seed))
+    return path
 
 
 def _run_key(job: Job, seed: int) -> str:
@@ -178,43 +230,60 @@ def _progress(msg: str, stream=None) -> None:
     print(msg, file=stream, flush=True)
 
 
-def run_jobs(jobs: list[Job], seeds: list[int], out: Path, quiet: bool = False) -> dict[tuple, list[dict]]:
-    """Run (or load from cache) every job × seed; return runs keyed by (mode, scenario, label)."""
+def run_jobs(
+    jobs: list[Job], seeds: list[int], out: Path, quiet: bool = False, workers: int = 1
+) -> dict[tuple, list[dict]]:
+    """Run (or load from cache) every job × seed; return runs keyed by (mode, scenario, label).
+
+    With ``workers`` > 1 the missing runs are computed in that many processes; each run is
+    seeded on its own, so the results do not depend on ``workers``.
+    """
     total = len(jobs) * len(seeds)
-    done = 0
     t0 = time.monotonic()
-    runs: dict[tuple, list[dict]] = {}
+    todo = []
+    n_cached = 0
     for job in jobs:
-        sc = SCENARIOS[job.scenario]
-        lst = []
         for seed in seeds:
             path = _run_path(out, job, seed)
-            key = _run_key(job, seed)
-            data = _load_run(path, key)
-            cached = data is not None
-            if data is None:
-                ctrl = job.make(seed)
-                res = simulate(
-                    ctrl,
-                    sc,
-                    rudder=RUDDER_PRESETS[job.rudder],
-                    disturbance=DISTURBANCE_PRESETS["default"],
-                    dt=job.dt,
-                    seed=seed,
-                    reset_controller=getattr(ctrl, "reset_on_simulate", True),
-                )
-                legs = leg_metrics(res)
-                _save_run(path, res, legs, key)
-                data = _load_run(path, key)
-                assert data is not None
+            if _load_run(path, _run_key(job, seed)) is None:
+                todo.append((job, seed, str(path)))
+            else:
+                n_cached += 1
+    if not quiet:
+        _progress(f"{total} runs: {n_cached} cached, {len(todo)} to simulate ({workers} worker(s))")
+    done = 0
+
+    def report(job: Job, seed: int) -> None:
+        nonlocal done
+        done += 1
+        if not quiet:
+            el = time.monotonic() - t0
+            eta = el / done * (len(todo) - done)
+            _progress(
+                f"[{done:4d}/{len(todo)}] {job.mode:9s} {job.scenario:18s} {job.label:22s} seed {seed:3d}"
+                f"  {el:6.1f} s elapsed, ~{eta:5.0f} s left"
+            )
+
+    if workers > 1 and len(todo) > 1:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as ex:
+            futs = {ex.submit(_worker, item): item for item in todo}
+            for f in as_completed(futs):
+                f.result()
+                report(futs[f][0], futs[f][1])
+    else:
+        for item in todo:
+            _worker(item)
+            report(item[0], item[1])
+    runs: dict[tuple, list[dict]] = {}
+    for job in jobs:
+        lst = []
+        for seed in seeds:
+            data = _load_run(_run_path(out, job, seed), _run_key(job, seed))
+            assert data is not None
             lst.append(data)
-            done += 1
-            if not quiet:
-                el = time.monotonic() - t0
-                _progress(
-                    f"[{done:4d}/{total}] {job.mode:9s} {job.scenario:18s} {job.label:22s} seed {seed:3d}"
-                    f"{' (cached)' if cached else ''}  {el:6.1f} s"
-                )
         runs[(job.mode, job.scenario, job.label)] = lst
     return runs
 
@@ -330,11 +399,20 @@ def _band(label: str, t: np.ndarray, curves: np.ndarray, stride: int) -> Band:
 
 #: figure name → (scenario by mode, controller labels, title)
 FIGURES: dict[str, tuple[dict[str, str], tuple[str, ...], str]] = {
-    "fig5": ({"paper": "turn-90", "realistic": "turn-90-long"}, ("pid-paper", "pid-fast"), "Fig. 5: 90° course change"),
+    "fig5": (
+        {"paper": "turn-90", "realistic": "turn-90-long"},
+        ("pid-paper", "pid-fast", "parallel", "parallel-paper"),
+        "Fig. 5: 90° course change, PID vs parallel action-network ADHDP",
+    ),
     "fig6": (
         {"paper": "narrow-river", "realistic": "narrow-river-long"},
-        ("pid-paper", "pid-fast"),
-        "Fig. 6: narrow-river sequence",
+        ("pid-paper", "pid-fast", "parallel", "parallel-paper"),
+        "Fig. 6: narrow-river sequence, PID vs parallel action-network ADHDP",
+    ),
+    "fig7": (
+        {"paper": "narrow-river", "realistic": "narrow-river-long"},
+        ("adhdp", "adhdp-paper", "parallel"),
+        "Fig. 7: narrow-river sequence, ADHDP alone vs parallel action-network ADHDP",
     ),
 }
 
@@ -385,7 +463,7 @@ def write_figures(runs: dict[tuple, list[dict]], out: Path, n_seeds: int, figure
                 cols["t_s"],
                 cols["reference_deg"],
                 out / f"{stem}.png",
-                f"{title} — {mode} mode ({sc}, rudder {'unlimited' if mode == 'paper' else 'fast'})",
+                f"{title}\n{mode} mode: {sc}, rudder {'unlimited' if mode == 'paper' else 'fast'}",
                 n_seeds,
             )
             header = list(cols)
@@ -395,20 +473,30 @@ def write_figures(runs: dict[tuple, list[dict]], out: Path, n_seeds: int, figure
 
 
 def reproduce(
-    out: str | Path, *, seeds: int = 20, quick: bool = False, quiet: bool = False, jobs: list[Job] | None = None
+    out: str | Path,
+    *,
+    seeds: int = 20,
+    quick: bool = False,
+    quiet: bool = False,
+    jobs: list[Job] | None = None,
+    workers: int = 1,
+    extra_controllers: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """Run the reproduction into ``out``; return a summary (files written, timings)."""
+    from .claims import claims_markdown
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n = 3 if quick else seeds
     seed_list = list(range(n))
     t0 = time.monotonic()
-    jobs = jobs if jobs is not None else default_jobs()
-    runs = run_jobs(jobs, seed_list, out, quiet=quiet)
+    jobs = jobs if jobs is not None else default_jobs(tuple(extra_controllers))
+    runs = run_jobs(jobs, seed_list, out, quiet=quiet, workers=workers)
     rows = table_rows(runs, n)
     write_csv(out / "table2.csv", TABLE_COLUMNS, ([r[c] for c in TABLE_COLUMNS] for r in rows))
     atomic_write_text(out / "table2.md", table_markdown(rows))
-    files = ["table2.csv", "table2.md", *write_figures(runs, out, n)]
+    atomic_write_text(out / "report.md", claims_markdown(rows, runs, n))
+    files = ["table2.csv", "table2.md", "report.md", *write_figures(runs, out, n)]
     elapsed = time.monotonic() - t0
     summary = {"seeds": n, "quick": quick, "elapsed_s": elapsed, "files": files}
     atomic_write_text(out / "summary.json", json.dumps(json_clean(summary), indent=2) + "\n")
