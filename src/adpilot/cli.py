@@ -172,6 +172,194 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _limits(args: argparse.Namespace):
+    from .actuator import RudderLimits
+
+    if args.max_angle_deg is not None or args.max_rate_degps is not None:
+        base = _rudder(args.rudder) if args.rudder else RudderLimits()
+        angle = args.max_angle_deg if args.max_angle_deg is not None else math.degrees(base.max_angle_rad)
+        rate = args.max_rate_degps if args.max_rate_degps is not None else math.degrees(base.max_rate_radps)
+        return RudderLimits.from_deg(angle, rate, name="custom")
+    return _rudder(args.rudder or "fast")
+
+
+def cmd_bound(args: argparse.Namespace) -> int:
+    """``adpilot bound``: time-optimal bounds by linear programming."""
+    from .bound import time_optimal_bounds
+    from .report.bound_report import write_bound
+
+    ship = _ship(args.particulars)
+    lim = _limits(args)
+    for name, v in (
+        ("--from-deg", args.from_deg),
+        ("--to-deg", args.to_deg),
+        ("--band", args.band),
+        ("--grid-s", args.grid_s),
+        ("--tail-s", args.tail_s),
+    ):
+        if not math.isfinite(v):
+            raise ConfigError(name, v, "must be finite")
+    if not 0.0 < args.band < 1.0:
+        raise ConfigError("--band", args.band, "must be in (0, 1)")
+    if not 0.0 < args.grid_s <= 10.0:
+        raise ConfigError("--grid-s", args.grid_s, "must be in (0, 10]")
+    if args.from_deg == args.to_deg:
+        raise ConfigError("--to-deg", args.to_deg, "must differ from --from-deg")
+    if not math.isfinite(lim.max_angle_rad):
+        raise ConfigError("--rudder", lim.name, "a bound needs a finite angle limit (fast, solas or --max-angle-deg)")
+    res = time_optimal_bounds(
+        ship.A,
+        ship.B,
+        math.radians(args.from_deg),
+        math.radians(args.to_deg),
+        lim.max_angle_rad,
+        lim.max_rate_radps,
+        band=args.band,
+        grid_s=args.grid_s,
+        tail_s=args.tail_s,
+    )
+    meta = {
+        "from_deg": args.from_deg,
+        "to_deg": args.to_deg,
+        "max_angle_deg": math.degrees(lim.max_angle_rad),
+        "max_rate_degps": math.degrees(lim.max_rate_radps),
+        "band": args.band,
+        "grid_s": args.grid_s,
+        "tail_s": args.tail_s,
+        "ship": ship.particulars.to_dict(),
+    }
+    s = write_bound(res, args.out, meta)
+    for k, v in s["times_s"].items():
+        print(f"{k}: {v:.2f} s")
+    print(
+        f"wrote {Path(args.out) / 'summary.json'}, first-reach.csv, reach-and-stop.csv, settle-in-band.csv, bound.png"
+    )
+    return 0
+
+
+def _pair(s: str) -> tuple[float, float]:
+    try:
+        a, b = (float(x) for x in s.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LOW,HIGH, got {s!r}") from None
+    return a, b
+
+
+def _targets(spec: str) -> dict[str, float]:
+    import tomllib
+
+    from .metrics import LEG_METRIC_NAMES
+    from .report.reproduce import PAPER_TABLE2
+
+    if spec == "paper-pid":
+        return dict(PAPER_TABLE2["pid"])
+    try:
+        data = tomllib.loads(Path(spec).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("--fit-targets", spec, "file not found (or use 'paper-pid')") from None
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError("--fit-targets", spec, f"cannot be read as TOML ({exc})") from None
+    t = data.get("targets")
+    if not isinstance(t, dict) or not t:
+        raise ConfigError("targets", t, "the file needs a non-empty [targets] table of metric = value")
+    for k, v in t.items():
+        if k not in LEG_METRIC_NAMES:
+            raise ConfigError(f"targets.{k}", v, f"unknown metric; allowed: {list(LEG_METRIC_NAMES)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v == 0:
+            raise ConfigError(f"targets.{k}", v, "must be a finite non-zero number")
+    return {k: float(v) for k, v in t.items()}
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``adpilot tune``: tune PID gains by differential evolution."""
+    from .control.pid import PIDConfig, PIDController
+    from .control.registry import make_controller
+    from .disturbance import disturbance_preset
+    from .report.tune_report import write_tune
+    from .scenarios import get_scenario
+    from .simulate import simulate
+    from .tune import tune_pid
+
+    ship = _ship(args.particulars)
+    rudder = _rudder(args.rudder)
+    scenario = get_scenario(args.scenario)
+    start = None
+    if args.start:
+        c = make_controller(args.start, ship=ship, rudder=rudder)
+        if not isinstance(c, PIDController):
+            raise ConfigError("--start", args.start, "must be a PID preset or PID preset file")
+        start = c.cfg
+    targets = _targets(args.fit_targets) if args.fit_targets else None
+    objective = "targets" if targets else args.objective
+    if objective == "targets" and args.objective not in ("settling", "targets"):
+        raise ConfigError("--objective", args.objective, "cannot be combined with --fit-targets")
+    res = tune_pid(
+        scenario,
+        ship=ship,
+        rudder=rudder,
+        objective=objective,
+        max_overshoot_pct=args.max_overshoot_pct,
+        max_rudder_travel_deg=args.max_rudder_travel_deg,
+        n_seeds=args.seeds,
+        seed=args.seed,
+        maxiter=args.maxiter,
+        popsize=args.popsize,
+        start=start,
+        kp_bounds=args.kp_bounds,
+        ki_bounds=args.ki_bounds,
+        kd_bounds=args.kd_bounds,
+        derivative_on=args.derivative_on,
+        filter_coefficient=args.filter_coefficient,
+        anti_windup=args.anti_windup,
+        control_period_s=args.control_period,
+        dt=args.dt,
+        disturbance=disturbance_preset(args.disturbance),
+        targets=targets,
+        name=args.name,
+        weights={"iae": args.w_iae, "effort": args.w_effort},
+        quiet=args.quiet,
+    )
+    from .control.base import ControlContext
+
+    ctx = ControlContext(args.control_period, ship.rudder_sign, rudder.max_angle_rad)
+    runs = [
+        simulate(
+            PIDController(cfg, ctx),
+            scenario,
+            ship=ship,
+            rudder=rudder,
+            disturbance=disturbance_preset(args.disturbance),
+            dt=args.dt,
+            seed=0,
+        )
+        for cfg in (res.start_config, res.config)
+    ]
+    meta = {
+        "objective": objective,
+        "scenario": scenario.name,
+        "rudder": rudder.name,
+        "seeds": args.seeds,
+        "seed": args.seed,
+        "max_overshoot_pct": args.max_overshoot_pct,
+        "max_rudder_travel_deg": args.max_rudder_travel_deg,
+        "targets": targets or {},
+    }
+    write_tune(res, runs[0], runs[1], args.out, meta, args.control_period)
+    c = res.config
+    print(
+        f"tuned {c.name}: kp = {c.kp:.6g}, ki = {c.ki:.6g}, kd = {c.kd:.6g}; cost {res.cost:.5g} "
+        f"(start {res.start_cost:.5g}); constraints {'met' if res.feasible else 'VIOLATED'} on every seed"
+        if res.feasible
+        else f"tuned {c.name}: kp = {c.kp:.6g}, ki = {c.ki:.6g}, kd = {c.kd:.6g}; no candidate met the constraints"
+    )
+    print(
+        f"wrote {Path(args.out) / 'controller.toml'} (use it with --controller), tune.json, history.csv/png, "
+        "response.csv/png"
+    )
+    _ = PIDConfig
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (sub-commands register themselves here)."""
     p = _Parser(prog="adpilot", description="Learning-based heading control of surface vessels.")
@@ -227,6 +415,54 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true")
     s.add_argument("--out", required=True, metavar="FILE.npz")
     s.set_defaults(func=cmd_train)
+
+    s = sub.add_parser("bound", help="time-optimal bounds (LP): first reach, reach and stop, settle in band")
+    s.add_argument("--particulars", metavar="FILE")
+    s.add_argument("--rudder", choices=["fast", "solas"], help="rudder preset (default fast)")
+    s.add_argument("--max-angle-deg", type=float, help="explicit angle limit [deg]")
+    s.add_argument("--max-rate-degps", type=float, help="explicit rate limit [deg/s] (inf for none)")
+    s.add_argument("--from-deg", type=float, default=0.0)
+    s.add_argument("--to-deg", type=float, default=90.0)
+    s.add_argument("--band", type=float, default=0.02, help="settling band fraction (default 0.02)")
+    s.add_argument("--grid-s", type=float, default=0.25, help="zero-order-hold grid step [s] (default 0.25)")
+    s.add_argument("--tail-s", type=float, default=60.0, help="time allowed to come to rest in the band [s]")
+    s.add_argument("--out", required=True, metavar="DIR")
+    s.set_defaults(func=cmd_bound)
+
+    s = sub.add_parser("tune", help="tune PID gains (differential evolution) and write a preset")
+    s.add_argument("--scenario", required=True)
+    s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
+    s.add_argument("--particulars", metavar="FILE")
+    s.add_argument("--objective", default="settling", choices=["itae", "iae", "settling", "weighted"])
+    s.add_argument(
+        "--fit-targets",
+        metavar="paper-pid|FILE",
+        help="fit gains to target metrics instead (the paper's PID column, or a TOML [targets] table)",
+    )
+    s.add_argument("--max-overshoot-pct", type=float, default=math.inf)
+    s.add_argument("--max-rudder-travel-deg", type=float, default=math.inf, help="rudder-effort budget per run")
+    s.add_argument("--w-iae", type=float, default=1.0, help="weight of IAE in the weighted objective")
+    s.add_argument(
+        "--w-effort", type=float, default=0.0, help="weight of rudder travel [deg] in the weighted objective"
+    )
+    s.add_argument("--seeds", type=_pos_int, default=3, help="disturbance seeds per evaluation (worst case)")
+    s.add_argument("--seed", type=_nonneg_int, default=0, help="optimiser seed")
+    s.add_argument("--maxiter", type=_pos_int, default=30)
+    s.add_argument("--popsize", type=_pos_int, default=10)
+    s.add_argument("--start", metavar="PRESET", help="starting PID (preset name or file), e.g. pid-fast")
+    s.add_argument("--kp-bounds", type=_pair, default=(0.05, 50.0), metavar="LO,HI")
+    s.add_argument("--ki-bounds", type=_pair, default=(0.0, 0.05), metavar="LO,HI")
+    s.add_argument("--kd-bounds", type=_pair, default=(0.5, 500.0), metavar="LO,HI")
+    s.add_argument("--derivative-on", default="measurement", choices=["measurement", "error"])
+    s.add_argument("--filter-coefficient", type=float, default=math.inf)
+    s.add_argument("--anti-windup", default="conditional", choices=["conditional", "none"])
+    s.add_argument("--control-period", type=float, default=0.05, help="[s]")
+    s.add_argument("--dt", type=float, default=0.05, help="integration step [s]")
+    s.add_argument("--disturbance", default="default")
+    s.add_argument("--name", default="pid-tuned")
+    s.add_argument("--quiet", action="store_true")
+    s.add_argument("--out", required=True, metavar="DIR")
+    s.set_defaults(func=cmd_tune)
 
     for hook in _EXTRA_COMMANDS:
         hook(sub)

@@ -255,3 +255,20 @@ CONTROLLER_PRESETS.update(
         "parallel-paper": ("parallel", {"name": "parallel-paper", "selection": "lesser", "actor": ADHDP_PAPER}, 0.01),
     }
 )
+
+
+def _load_packaged_presets() -> None:
+    """Presets shipped as TOML files in ``adpilot/control/presets`` (e.g. ``pid-tuned``)."""
+    from importlib import resources
+
+    for entry in resources.files(__package__).joinpath("presets").iterdir():
+        if not entry.name.endswith(".toml"):
+            continue
+        data = tomllib.loads(entry.read_text(encoding="utf-8"))["controller"]
+        data = dict(data)
+        family = data.pop("type")
+        period = data.pop("control_period_s", 0.01)
+        CONTROLLER_PRESETS[data["name"]] = (family, data, period)
+
+
+_load_packaged_presets()

@@ -79,8 +79,12 @@ def plot_bands(
     path: str | Path,
     title: str,
     n_seeds: int,
+    extra: Sequence[tuple[str, np.ndarray, np.ndarray]] = (),
 ) -> None:
-    """The paper's layout: heading responses vs the set-point (top), rudder traces (bottom)."""
+    """The paper's layout: heading responses vs the set-point (top), rudder traces (bottom).
+
+    ``extra`` holds further heading curves (label, t, heading_deg), e.g. a time-optimal bound.
+    """
     with plt.rc_context(_STYLE):
         fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7.5, 6.0), sharex=True, height_ratios=[3, 2])
         ax1.plot(reference_t, reference_deg, "k--", lw=1.0, label="set-point")
@@ -92,6 +96,8 @@ def plot_bands(
             label = f"{b.label} (median{', leaves the plot' if off else ''})"
             (line,) = ax1.plot(b.t, b.median, lw=1.6, label=label)
             ax1.fill_between(b.t, b.p10, b.p90, color=line.get_color(), alpha=0.2, lw=0)
+        for label, t, y in extra:
+            ax1.plot(t, y, color="0.35", ls=":", lw=1.6, label=label)
         ax1.set_ylim(lo, hi)
         ax1.set_ylabel("heading ψ [deg]")
         ax1.set_title(f"{title}\n(median over {n_seeds} seeds, band p10–p90)")

@@ -76,7 +76,7 @@ PAPER_CONTROLLERS = (
     "parallel",
     "rbf",
 )
-REALISTIC_CONTROLLERS = ("pid-paper", "pid-fast", *PAPER_CONTROLLERS[1:])
+REALISTIC_CONTROLLERS = ("pid-paper", "pid-fast", "pid-tuned", *PAPER_CONTROLLERS[1:])
 MODE_SCENARIOS = {"paper": ("turn-90", "narrow-river"), "realistic": ("turn-90-long", "narrow-river-long")}
 MODE_RUDDER = {"paper": "unlimited", "realistic": "fast"}
 
@@ -288,6 +288,153 @@ def run_jobs(
     return runs
 
 
+BOUND_FORMAT_VERSION = 1
+
+
+def compute_bounds(out: Path, scenarios: tuple[str, ...], rudder: str, quiet: bool = False) -> dict[str, list[dict]]:
+    """Time-optimal bounds of every leg (from rest at the previous set-point), cached in ``bounds.json``."""
+    from ..bound import time_optimal_bounds
+
+    ship = ShipModel()
+    lim = RUDDER_PRESETS[rudder]
+    path = out / "bounds.json"
+    key = hashlib.sha256(
+        json.dumps(
+            json_clean(
+                {
+                    "v": BOUND_FORMAT_VERSION,
+                    "ship": ship.particulars.to_dict(),
+                    "rudder": lim.to_dict(),
+                    "scenarios": scenarios,
+                },
+                True,
+            ),
+            sort_keys=True,
+        ).encode()
+    ).hexdigest()[:16]
+    if path.exists():
+        try:
+            cached = json.loads(path.read_text())
+            if cached.get("key") == key:
+                return cached["bounds"]
+        except (OSError, ValueError):
+            pass
+    memo: dict[tuple[float, float], dict] = {}
+    bounds: dict[str, list[dict]] = {}
+    for sc in scenarios:
+        s = SCENARIOS[sc]
+        prev = s.initial_heading_rad
+        legs = []
+        for _, _, target in s.legs:
+            k = (round(prev, 12), round(target, 12))
+            if k not in memo:
+                if not quiet:
+                    _progress(f"bound: {math.degrees(prev):.0f}° → {math.degrees(target):.0f}°, rudder {rudder}")
+                r = time_optimal_bounds(ship.A, ship.B, prev, target, lim.max_angle_rad, lim.max_rate_radps)
+                sib = r["settle-in-band"]
+                memo[k] = {
+                    "first_reach_s": r["first-reach"].time_s,
+                    "reach_and_stop_s": r["reach-and-stop"].time_s,
+                    "settle_in_band_s": sib.time_s,
+                    "t_s": sib.t.tolist(),
+                    "heading_deg": np.degrees(sib.states[:, 2] - prev).tolist(),
+                }
+            legs.append(memo[k])
+            prev = target
+        bounds[sc] = legs
+    atomic_write_text(path, json.dumps(json_clean({"key": key, "bounds": bounds}, True)) + "\n")
+    return bounds
+
+
+def bound_rows(runs: dict[tuple, list[dict]], bounds: dict[str, list[dict]], n_seeds: int) -> list[dict[str, Any]]:
+    """table2.csv rows of the bound itself, and every controller's settling time as a ratio to it."""
+    rows = []
+    for sc, legs in bounds.items():
+        for leg, b in enumerate(legs):
+            for metric, v in (
+                ("rise_time_s", b["first_reach_s"]),
+                ("settling_time_s", b["settle_in_band_s"]),
+                ("reach_and_stop_s", b["reach_and_stop_s"]),
+            ):
+                rows.append(
+                    dict(
+                        mode="realistic",
+                        scenario=sc,
+                        leg=leg,
+                        controller="bound",
+                        metric=metric,
+                        paper_value="",
+                        median=v,
+                        p10=v,
+                        p90=v,
+                        n_seeds=1,
+                        n_valid=1,
+                    )
+                )
+    for (mode, sc, label), lst in runs.items():
+        if mode != "realistic" or sc not in bounds:
+            continue
+        for leg, b in enumerate(bounds[sc]):
+            vals = [r["legs"][leg]["settling_time_s"] / b["settle_in_band_s"] for r in lst]
+            med, p10, p90, nv = _stats(vals)
+            rows.append(
+                dict(
+                    mode=mode,
+                    scenario=sc,
+                    leg=leg,
+                    controller=label,
+                    metric="settling_ratio_to_bound",
+                    paper_value="",
+                    median=med,
+                    p10=p10,
+                    p90=p90,
+                    n_seeds=n_seeds,
+                    n_valid=nv,
+                )
+            )
+    return rows
+
+
+def bound_markdown(rows: list[dict[str, Any]]) -> str:
+    """table2.md section: settling time as a multiple of the time-optimal bound (realistic mode)."""
+    ratio = [r for r in rows if r["metric"] == "settling_ratio_to_bound"]
+    bnd = {
+        (r["scenario"], r["leg"]): r["median"]
+        for r in rows
+        if r["controller"] == "bound" and r["metric"] == "settling_time_s"
+    }
+    if not ratio:
+        return ""
+    lines = [
+        "## Realistic mode: settling time / time-optimal bound",
+        "",
+        "The bound is the least time from which the heading can stay in the ±2 % band while the ship is "
+        "brought to rest, with the same rudder limits (`adpilot bound`, LP on a 0.25 s grid). A ratio of 1 "
+        "is the physical limit; no controller can go below it.",
+        "",
+    ]
+    keys = list(dict.fromkeys((r["scenario"], r["leg"]) for r in ratio))
+    ctrls = list(dict.fromkeys(r["controller"] for r in ratio))
+    lines.append(
+        "| controller |"
+        + "".join(f" {sc} leg {leg} (bound {_f(bnd.get((sc, leg), math.nan), 1)} s) |" for sc, leg in keys)
+    )
+    lines.append("|---" * (1 + len(keys)) + "|")
+    for c in ctrls:
+        cells = []
+        for k in keys:
+            r = next((x for x in ratio if x["controller"] == c and (x["scenario"], x["leg"]) == k), None)
+            if r is None:
+                cells.append("")
+                continue
+            cell = f"{_f(r['median'], 2)} [{_f(r['p10'], 2)}, {_f(r['p90'], 2)}]"
+            if r["n_valid"] < r["n_seeds"]:
+                cell += f" ({r['n_valid']}/{r['n_seeds']})"
+            cells.append(cell)
+        lines.append(f"| {c} |" + "".join(f" {x} |" for x in cells))
+    return "\n".join(lines) + "\n"
+
+
 def _stats(values: list[float]) -> tuple[float, float, float, int]:
     v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
     if v.size == 0:
@@ -374,7 +521,10 @@ def table_markdown(rows: list[dict[str, Any]]) -> str:
         for m in TABLE2_METRICS:
             cells = []
             for c in ctrls:
-                r = next(x for x in rs if x["controller"] == c and x["metric"] == m)
+                r = next((x for x in rs if x["controller"] == c and x["metric"] == m), None)
+                if r is None:
+                    cells.append("")
+                    continue
                 cell = f"{_f(r['median'])} [{_f(r['p10'])}, {_f(r['p90'])}]"
                 if r["n_valid"] < r["n_seeds"]:
                     cell += f" ({r['n_valid']}/{r['n_seeds']})"
@@ -401,12 +551,12 @@ def _band(label: str, t: np.ndarray, curves: np.ndarray, stride: int) -> Band:
 FIGURES: dict[str, tuple[dict[str, str], tuple[str, ...], str]] = {
     "fig5": (
         {"paper": "turn-90", "realistic": "turn-90-long"},
-        ("pid-paper", "pid-fast", "parallel", "parallel-paper"),
+        ("pid-paper", "pid-fast", "pid-tuned", "parallel", "parallel-paper"),
         "Fig. 5: 90° course change, PID vs parallel action-network ADHDP",
     ),
     "fig6": (
         {"paper": "narrow-river", "realistic": "narrow-river-long"},
-        ("pid-paper", "pid-fast", "parallel", "parallel-paper"),
+        ("pid-paper", "pid-fast", "pid-tuned", "parallel", "parallel-paper"),
         "Fig. 6: narrow-river sequence, PID vs parallel action-network ADHDP",
     ),
     "fig7": (
@@ -417,7 +567,22 @@ FIGURES: dict[str, tuple[dict[str, str], tuple[str, ...], str]] = {
 }
 
 
-def write_figures(runs: dict[tuple, list[dict]], out: Path, n_seeds: int, figures=None) -> list[str]:
+def _bound_curve(scenario, legs: list[dict], t: np.ndarray) -> np.ndarray:
+    """The bound's optimal heading [deg] on ``t``, leg by leg (each from rest at the previous set-point)."""
+    out = np.full(t.size, np.nan)
+    prev = math.degrees(scenario.initial_heading_rad)
+    for (ts, te, target), b in zip(scenario.legs, legs, strict=True):
+        sel = (t >= ts - 1e-9) & (t <= te + 1e-9)
+        tt = np.asarray(b["t_s"]) + ts
+        hh = prev + np.asarray(b["heading_deg"])
+        out[sel] = np.interp(t[sel], tt, hh, right=math.degrees(target))
+        prev = math.degrees(target)
+    return out
+
+
+def write_figures(
+    runs: dict[tuple, list[dict]], out: Path, n_seeds: int, figures=None, bounds: dict[str, list[dict]] | None = None
+) -> list[str]:
     """fig*.png (paper mode) and fig*_realistic.png, each with its CSV."""
     written = []
     figures = figures if figures is not None else FIGURES
@@ -457,6 +622,11 @@ def write_figures(runs: dict[tuple, list[dict]], out: Path, n_seeds: int, figure
                     full[:m] = arr
                     cols[f"{lab}_{suffix}"] = full
             stem = name if mode == "paper" else f"{name}_realistic"
+            extra = []
+            if bounds and sc in bounds and mode == "realistic" and name != "fig7":
+                bh = _bound_curve(SCENARIOS[sc], bounds[sc], cols["t_s"])
+                cols["bound_heading_deg"] = bh
+                extra.append(("time-optimal bound (settle in ±2 %)", cols["t_s"], bh))
             plot_bands(
                 hb,
                 rb,
@@ -465,6 +635,7 @@ def write_figures(runs: dict[tuple, list[dict]], out: Path, n_seeds: int, figure
                 out / f"{stem}.png",
                 f"{title}\n{mode} mode: {sc}, rudder {'unlimited' if mode == 'paper' else 'fast'}",
                 n_seeds,
+                extra=extra,
             )
             header = list(cols)
             write_csv(out / f"{stem}.csv", header, zip(*[cols[h] for h in header], strict=True))
@@ -492,11 +663,12 @@ def reproduce(
     t0 = time.monotonic()
     jobs = jobs if jobs is not None else default_jobs(tuple(extra_controllers))
     runs = run_jobs(jobs, seed_list, out, quiet=quiet, workers=workers)
-    rows = table_rows(runs, n)
+    bounds = compute_bounds(out, MODE_SCENARIOS["realistic"], MODE_RUDDER["realistic"], quiet=quiet)
+    rows = table_rows(runs, n) + bound_rows(runs, bounds, n)
     write_csv(out / "table2.csv", TABLE_COLUMNS, ([r[c] for c in TABLE_COLUMNS] for r in rows))
-    atomic_write_text(out / "table2.md", table_markdown(rows))
+    atomic_write_text(out / "table2.md", table_markdown(rows) + "\n" + bound_markdown(rows))
     atomic_write_text(out / "report.md", claims_markdown(rows, runs, n))
-    files = ["table2.csv", "table2.md", "report.md", *write_figures(runs, out, n)]
+    files = ["table2.csv", "table2.md", "report.md", "bounds.json", *write_figures(runs, out, n, bounds=bounds)]
     elapsed = time.monotonic() - t0
     summary = {"seeds": n, "quick": quick, "elapsed_s": elapsed, "files": files}
     atomic_write_text(out / "summary.json", json.dumps(json_clean(summary), indent=2) + "\n")
