@@ -179,14 +179,17 @@ def simulate(
     A, B = ship.A, ship.B
     if integrator == "zoh":
         Phi, G = zoh_discretise(A, np.column_stack([B, np.eye(3)]), dt)
-        p = Phi.tolist()
-        gb = G[:, 0].tolist()
-        ge = G[:, 1:].tolist()
-    X = np.empty((n + 1, 3))
-    cmd_arr = np.empty(n + 1)
-    app_arr = np.empty(n + 1)
+        (p00, p01, _), (p10, p11, _), (p20, p21, p22) = Phi.tolist()
+        g0, g1, g2 = G[:, 0].tolist()
+        xi = w @ G[:, 1:].T  # the noise's contribution to each step, computed at once
+        xi0, xi1, xi2 = xi[:, 0].tolist(), xi[:, 1].tolist(), xi[:, 2].tolist()
+    vs = [0.0] * (n + 1)
+    rs = [0.0] * (n + 1)
+    ps = [0.0] * (n + 1)
+    cmd_l = [0.0] * (n + 1)
+    app_l = [0.0] * (n + 1)
     v, r, psi = 0.0, 0.0, scenario.initial_heading_rad
-    X[0] = (v, r, psi)
+    ps[0] = psi
     amax, rmax, tau = rudder.max_angle_rad, rudder.max_rate_radps, rudder.servo_time_constant_s
     unlimited = rudder.unlimited
     applied = 0.0
@@ -195,24 +198,29 @@ def simulate(
     diag: dict[str, list[float]] = {}
     events: list[str] = []
     n_run = n
-    wl = w.tolist()
+    refl = ref.tolist()
+    isfinite = math.isfinite
 
     def f(x: np.ndarray, u: float, wk: np.ndarray) -> np.ndarray:
         return A @ x + B * u + wk
 
     for k in range(n):
         if k % m == 0:
-            rk = ref[k]
+            if not (isfinite(v) and isfinite(r) and isfinite(psi)):
+                events.append(f"non-finite state at t = {k * dt:.3f} s; run stopped")
+                n_run = k
+                break
+            rk = refl[k]
             e = wrap_angle(rk - psi)
             obs = Observation(k * dt, psi, r, v, rk, 0.0, e, -r)
             if prev_obs is not None:
                 d = controller.learn(prev_obs, applied, utility_eq28(e, -r), obs)
                 for key, val in d.items():
                     diag.setdefault(key, []).append(val)
-                if "diverged" in d and d["diverged"] and not any(ev.startswith("diverged") for ev in events):
+                if d.get("diverged") and not any(ev.startswith("diverged") for ev in events):
                     events.append(f"diverged at t = {k * dt:.3f} s")
             cmd = controller.act(obs)
-            if not math.isfinite(cmd):
+            if not isfinite(cmd):
                 events.append(f"non-finite rudder command at t = {k * dt:.3f} s; run stopped")
                 n_run = k
                 break
@@ -222,35 +230,26 @@ def simulate(
                 n_run = k
                 break
         applied = cmd if unlimited else actuator_step(applied, cmd, dt, amax, rmax, tau)
-        cmd_arr[k] = cmd
-        app_arr[k] = applied
-        wk = wl[k]
+        cmd_l[k] = cmd
+        app_l[k] = applied
         if integrator == "zoh":
             v, r, psi = (
-                p[0][0] * v + p[0][1] * r + gb[0] * applied + ge[0][0] * wk[0] + ge[0][1] * wk[1] + ge[0][2] * wk[2],
-                p[1][0] * v + p[1][1] * r + gb[1] * applied + ge[1][0] * wk[0] + ge[1][1] * wk[1] + ge[1][2] * wk[2],
-                p[2][0] * v
-                + p[2][1] * r
-                + p[2][2] * psi
-                + gb[2] * applied
-                + ge[2][0] * wk[0]
-                + ge[2][1] * wk[1]
-                + ge[2][2] * wk[2],
+                p00 * v + p01 * r + g0 * applied + xi0[k],
+                p10 * v + p11 * r + g1 * applied + xi1[k],
+                p20 * v + p21 * r + p22 * psi + g2 * applied + xi2[k],
             )
         else:
             x = rk4_step(lambda xx, uu, _w=w[k]: f(xx, uu, _w), np.array([v, r, psi]), applied, dt)
             v, r, psi = float(x[0]), float(x[1]), float(x[2])
-        X[k + 1] = (v, r, psi)
-        if not (math.isfinite(v) and math.isfinite(r) and math.isfinite(psi)):
-            events.append(f"non-finite state at t = {(k + 1) * dt:.3f} s; run stopped")
-            n_run = k + 1
-            break
+        vs[k + 1], rs[k + 1], ps[k + 1] = v, r, psi
 
     last = n_run
-    cmd_arr[last] = cmd_arr[last - 1] if last > 0 else cmd
-    app_arr[last] = app_arr[last - 1] if last > 0 else applied
+    cmd_l[last] = cmd_l[last - 1] if last > 0 else cmd
+    app_l[last] = app_l[last - 1] if last > 0 else applied
     t = np.arange(last + 1) * dt
-    X = X[: last + 1]
+    X = np.column_stack([vs[: last + 1], rs[: last + 1], ps[: last + 1]])
+    cmd_arr = np.array(cmd_l[: last + 1])
+    app_arr = np.array(app_l[: last + 1])
     ref = ref[: last + 1]
     err = np.angle(np.exp(1j * (ref - X[:, 2])))
     util = (4.0 * err + 4.0 * (-X[:, 1])) ** 2
@@ -273,8 +272,8 @@ def simulate(
         t=_frozen(t),
         states=_frozen(X),
         reference=_frozen(ref),
-        rudder_cmd=_frozen(cmd_arr[: last + 1]),
-        rudder=_frozen(app_arr[: last + 1]),
+        rudder_cmd=_frozen(cmd_arr),
+        rudder=_frozen(app_arr),
         utility=_frozen(util),
         legs=tuple(scenario.legs),
         seed=int(seed),

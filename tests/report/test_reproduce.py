@@ -20,18 +20,15 @@ def read_table(out):
 
 
 def test_files_and_columns(quick):
-    for name in (
-        "table2.csv",
-        "table2.md",
-        "fig5.png",
-        "fig5.csv",
-        "fig6.png",
-        "fig6.csv",
-        "fig5_realistic.png",
-        "fig6_realistic.png",
-        "summary.json",
-    ):
+    for name in ("table2.csv", "table2.md", "report.md", "bounds.json", "summary.json"):
         assert (quick / name).stat().st_size > 0, name
+    for fig in ("fig5", "fig6", "fig7"):
+        for stem in (fig, f"{fig}_realistic"):
+            assert (quick / f"{stem}.png").read_bytes()[:4] == b"\x89PNG", stem
+            with open(quick / f"{stem}.csv") as fh:
+                head = next(csv.reader(fh))
+            assert any(h.endswith("_rudder_median_deg") for h in head), stem  # the rudder traces
+            assert any(h.endswith("_heading_p90_deg") for h in head), stem
     rows = read_table(quick)
     assert tuple(rows[0]) == TABLE_COLUMNS
     modes = {r["mode"] for r in rows}
@@ -58,3 +55,70 @@ def test_resume_uses_cache_and_gives_identical_tables(quick, capsys):
     assert f"{len(runs)} runs: {len(runs) - 1} cached, 1 to simulate" in err
     assert (quick / "table2.csv").read_text() == before
     assert json.loads((quick / "summary.json").read_text())["seeds"] == 3
+
+
+def test_every_paper_comparison_and_variant_is_present(quick):
+    rows = read_table(quick)
+    have = {(r["mode"], r["scenario"], r["controller"]) for r in rows}
+    for mode, s1, s2 in (("paper", "turn-90", "narrow-river"), ("realistic", "turn-90-long", "narrow-river-long")):
+        for sc in (s1, s2):
+            for c in ("parallel", "parallel-paper", "adhdp", "adhdp-paper"):
+                assert (mode, sc, c) in have, (mode, sc, c)
+    assert ("paper", "turn-90", "pid-paper") in have and ("realistic", "turn-90-long", "pid-tuned") in have
+    bound = {
+        r["metric"]: float(r["median"]) for r in rows if r["controller"] == "bound" and r["scenario"] == "turn-90-long"
+    }
+    assert bound["rise_time_s"] == pytest.approx(50.7, abs=0.5)
+    assert bound["reach_and_stop_s"] == pytest.approx(91.5, abs=0.5)
+    ratio = [r for r in rows if r["metric"] == "settling_ratio_to_bound" and r["controller"] == "pid-tuned"]
+    assert ratio and all(float(r["median"]) >= 1.0 for r in ratio if r["median"])  # nobody beats the bound
+    parallel_delay = next(
+        r
+        for r in rows
+        if r["mode"] == "paper"
+        and r["scenario"] == "turn-90"
+        and r["controller"] == "parallel"
+        and r["metric"] == "delay_time_s"
+    )
+    assert float(parallel_delay["paper_value"]) == 7.5535
+
+
+def test_report_has_a_verdict_per_claim_and_mode(quick):
+    text = (quick / "report.md").read_text()
+    for mode in ("## Paper mode", "## Realistic mode"):
+        section = text.split(mode)[1].split("## ")[0]
+        claims = [
+            line
+            for line in section.splitlines()
+            if line.startswith("| ")
+            and "verdict" not in line
+            and line.rstrip().endswith(("| holds |", "| holds in part |", "| does not hold |"))
+        ]
+        assert len(claims) == 6, section
+
+
+def test_saved_controller_joins_the_reproduction(tmp_path):
+    from adpilot.actuator import rudder_preset
+    from adpilot.control import make_controller
+    from adpilot.control.saved import save_controller
+    from adpilot.report.reproduce import Job, reproduce
+    from adpilot.ship import ShipModel
+
+    f = tmp_path / "mine.npz"
+    save_controller(
+        make_controller("adhdp", rudder=rudder_preset("fast")), f, ship=ShipModel(), rudder=rudder_preset("fast")
+    )
+    jobs = [Job("realistic", "turn-90-long", "pid-fast", "pid-fast", "fast")]
+    s1 = reproduce(
+        tmp_path / "a",
+        seeds=2,
+        quiet=True,
+        jobs=jobs + [Job("realistic", "turn-90-long", "mine (saved)", str(f), "fast")],
+    )
+    rows = read_table(tmp_path / "a")
+    assert any(r["controller"] == "mine (saved)" for r in rows)
+    # results do not depend on the number of worker processes
+    reproduce(tmp_path / "b", seeds=2, quiet=True, workers=2, jobs=jobs)
+    reproduce(tmp_path / "c", seeds=2, quiet=True, workers=1, jobs=jobs)
+    assert (tmp_path / "b" / "table2.csv").read_text() == (tmp_path / "c" / "table2.csv").read_text()
+    assert s1["seeds"] == 2

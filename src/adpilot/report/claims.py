@@ -21,7 +21,7 @@ __all__ = ["claims_markdown"]
 
 S1 = {"paper": "turn-90", "realistic": "turn-90-long"}
 S2 = {"paper": "narrow-river", "realistic": "narrow-river-long"}
-PID = {"paper": "pid-paper", "realistic": "pid-fast"}
+PID = {"paper": ("pid-paper",), "realistic": ("pid-fast", "pid-tuned")}
 HOLDS, PART, NO, NA = "holds", "holds in part", "does not hold", "not measured"
 
 
@@ -79,6 +79,14 @@ class _Table:
         return sum(vals) / len(vals) if vals else math.nan
 
 
+def _faster(T: _Table, mode: str, sc: str, c: str, pid: str) -> bool:
+    """``c`` settles (≥ 90 % of seeds) and faster than ``pid`` in the median (or ``pid`` does not settle)."""
+    return T.valid(mode, sc, 0, c, "settling_time_s") and (
+        not T.valid(mode, sc, 0, pid, "settling_time_s")
+        or T.med(mode, sc, 0, c, "settling_time_s") < T.med(mode, sc, 0, pid, "settling_time_s")
+    )
+
+
 def _combine(results: list[bool]) -> str:
     if not results:
         return NA
@@ -98,14 +106,17 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
         "`parallel` and `adhdp` are the working variants, `parallel-paper` and `adhdp-paper` the literal "
         "reading of eqs (7)–(8), (14)–(15). The working ADHDP uses, beyond the paper: a TD critic with a "
         "bias, the actor minimising Q, inputs scaled to order one, a warm start of the actor onto a PD law, "
-        "and learning every 0.5 s (all named options; no pre-training with `adpilot train` was used here).",
+        "and learning every 0.5 s (all named options; no pre-training with `adpilot train` was used here). "
+        "In realistic mode the PID comparisons are against both the hand-set `pid-fast` and the tuned "
+        "`pid-tuned`; a claim holds only if it holds against both.",
         "",
         __doc__.split("Verdict rules (stated in the report itself):")[1].split("A run *succeeds*")[0].strip(),
         "",
     ]
     for mode in ("paper", "realistic"):
-        s1, s2, pid = S1[mode], S2[mode], PID[mode]
-        if not T.runs.get((mode, s1, pid)):
+        s1, s2 = S1[mode], S2[mode]
+        pids = [p for p in PID[mode] if T.runs.get((mode, s1, p))]
+        if not pids:
             continue
         out += [f"## {mode.capitalize()} mode", "", "| claim | evidence | verdict |", "|---|---|---|"]
 
@@ -134,26 +145,24 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
 
         # 2. settles faster than PID
         ok = []
-        ev = [f"{pid}: {T.cell(mode, s1, 0, pid, 'settling_time_s')} s"]
+        ev = [f"{pid}: {T.cell(mode, s1, 0, pid, 'settling_time_s')} s" for pid in pids]
         for c in ("parallel", "parallel-paper"):
             if T.get(mode, s1, 0, c, "settling_time_s") is None:
                 continue
-            faster = T.valid(mode, s1, 0, c, "settling_time_s") and (
-                not T.valid(mode, s1, 0, pid, "settling_time_s")
-                or T.med(mode, s1, 0, c, "settling_time_s") < T.med(mode, s1, 0, pid, "settling_time_s")
-            )
-            ok.append(faster)
+            ok += [_faster(T, mode, s1, c, pid) for pid in pids]
             ev.append(f"{c}: {T.cell(mode, s1, 0, c, 'settling_time_s')} s")
         out.append(f"| Shorter adjustment (settling, ±2 %) time than PID (S1) | {'; '.join(ev)} | {_combine(ok)} |")
 
         # 3. longer delay than PID; the paper's 7.55 s
         ok = []
-        ev = [f"{pid}: {T.cell(mode, s1, 0, pid, 'delay_time_s')} s"]
+        ev = [f"{pid}: {T.cell(mode, s1, 0, pid, 'delay_time_s')} s" for pid in pids]
         for c in ("parallel", "parallel-paper"):
             if T.get(mode, s1, 0, c, "delay_time_s") is None:
                 continue
             d = T.med(mode, s1, 0, c, "delay_time_s")
-            ok.append(T.valid(mode, s1, 0, c, "delay_time_s") and d > T.med(mode, s1, 0, pid, "delay_time_s"))
+            ok += [
+                T.valid(mode, s1, 0, c, "delay_time_s") and d > T.med(mode, s1, 0, pid, "delay_time_s") for pid in pids
+            ]
             within = (
                 ""
                 if math.isnan(d) or mode != "paper"
@@ -183,16 +192,14 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
         ev = [
             f"{pid}: settling {T.cell(mode, s1, 0, pid, 'settling_time_s')} s, overshoot "
             f"{T.cell(mode, s1, 0, pid, 'overshoot_pct')} %"
+            for pid in pids
         ]
         for c in ("adhdp", "adhdp-paper"):
             if T.get(mode, s1, 0, c, "settling_time_s") is None:
                 continue
-            faster = T.valid(mode, s1, 0, c, "settling_time_s") and (
-                not T.valid(mode, s1, 0, pid, "settling_time_s")
-                or T.med(mode, s1, 0, c, "settling_time_s") < T.med(mode, s1, 0, pid, "settling_time_s")
-            )
-            more = T.med(mode, s1, 0, c, "overshoot_pct") > T.med(mode, s1, 0, pid, "overshoot_pct")
-            ok += [faster, more]
+            for pid in pids:
+                more = T.med(mode, s1, 0, c, "overshoot_pct") > T.med(mode, s1, 0, pid, "overshoot_pct")
+                ok += [_faster(T, mode, s1, c, pid), more]
             ev.append(
                 f"{c}: settling {T.cell(mode, s1, 0, c, 'settling_time_s')} s, overshoot "
                 f"{T.cell(mode, s1, 0, c, 'overshoot_pct')} %"
@@ -217,6 +224,24 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
         )
         out.append(f"| Online, model-free learning makes ADHDP work (S1) | {ev} | {verdict} |")
         out.append("")
+        if mode == "realistic":
+            ratios = [(c, T.get(mode, s1, 0, c, "settling_ratio_to_bound")) for c in sorted({k[2] for k in T.runs})]
+            ratios = [(c, r) for c, r in ratios if r is not None and r["n_valid"] > 0]
+            if ratios:
+                out += [
+                    "Settling time in S1 as a multiple of the time-optimal bound (1 = the physical limit, "
+                    "`adpilot bound`):",
+                    "",
+                    "| controller | settling / bound |",
+                    "|---|---|",
+                ]
+                out += [
+                    f"| {c} | {_f(r['median'])} [{_f(r['p10'])}, {_f(r['p90'])}]"
+                    + (f" ({r['n_valid']}/{r['n_seeds']})" if r["n_valid"] < r["n_seeds"] else "")
+                    + " |"
+                    for c, r in ratios
+                ]
+                out.append("")
         # success table
         out += ["Runs in which every leg settles within its window:", "", "| controller | S1 | S2 |", "|---|---|---|"]
         labels = sorted({k[2] for k in T.runs if k[0] == mode})
