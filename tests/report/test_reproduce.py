@@ -113,7 +113,7 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
         tmp_path / "a",
         seeds=2,
         quiet=True,
-        jobs=jobs + [Job("realistic", "turn-90-long", "mine (saved)", str(f), "fast")],
+        jobs=[*jobs, Job("realistic", "turn-90-long", "mine (saved)", str(f), "fast")],
     )
     rows = read_table(tmp_path / "a")
     assert any(r["controller"] == "mine (saved)" for r in rows)
