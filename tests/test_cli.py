@@ -170,3 +170,26 @@ def test_dt_must_divide_control_period(tmp_path, capsys):
         == 2
     )
     assert "control_period_s" in capsys.readouterr().err
+
+
+def test_simulate_explicit_limits_servo_and_control_period(tmp_path):
+    out = tmp_path / "r"
+    assert main(["simulate", "--controller", "pid-fast", "--scenario", "turn-90-long", "--rudder", "fast",
+                 "--max-angle-deg", "20", "--servo-tau-s", "2.0", "--control-period", "0.1", "--out", str(out)]) == 0
+    import tomllib
+
+    cfg = tomllib.loads((out / "config.toml").read_text())
+    assert cfg["rudder"]["max_angle_deg"] == pytest.approx(20.0)
+    assert cfg["rudder"]["servo_time_constant_s"] == 2.0
+    assert cfg["simulation"]["control_period_s"] == 0.1
+    with open(out / "trace.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert max(abs(float(r["rudder_deg"])) for r in rows) <= 20.0 + 1e-9
+    cmds = [float(r["rudder_cmd_deg"]) for r in rows]
+    assert all(cmds[i] == cmds[i - 1] for i in range(1, len(cmds) - 1) if i % 10)  # held over 0.1 s
+
+
+def test_simulate_bad_limit(tmp_path, capsys):
+    assert main(["simulate", "--controller", "pid-fast", "--scenario", "turn-90", "--rudder", "fast",
+                 "--max-rate-degps", "0", "--out", str(tmp_path / "r")]) == 2
+    assert "--max-rate-degps" in capsys.readouterr().err

@@ -92,6 +92,12 @@ def cmd_ship(args: argparse.Namespace) -> int:
     return 0
 
 
+def _deg_limit(name: str, v: float) -> float:
+    if not v > 0:
+        raise ConfigError(name, v, "must be > 0 (inf for no limit)")
+    return math.radians(v)
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``adpilot simulate``: one run, its files."""
     from .control.registry import make_controller
@@ -100,10 +106,21 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .scenarios import get_scenario
     from .simulate import simulate
 
+    from .actuator import RudderLimits
+
     ship = _ship(args.particulars)
     rudder = _rudder(args.rudder)
+    if any(v is not None for v in (args.max_angle_deg, args.max_rate_degps, args.servo_tau_s)):
+        rudder = RudderLimits(
+            max_angle_rad=rudder.max_angle_rad if args.max_angle_deg is None else _deg_limit("--max-angle-deg",
+                                                                                              args.max_angle_deg),
+            max_rate_radps=rudder.max_rate_radps if args.max_rate_degps is None else _deg_limit("--max-rate-degps",
+                                                                                                 args.max_rate_degps),
+            servo_time_constant_s=rudder.servo_time_constant_s if args.servo_tau_s is None else args.servo_tau_s,
+            name=f"{rudder.name}+custom",
+        )
     scenario = get_scenario(args.scenario)
-    ctrl = make_controller(args.controller, ship=ship, rudder=rudder)
+    ctrl = make_controller(args.controller, ship=ship, rudder=rudder, control_period_s=args.control_period)
     dist = disturbance_preset(args.disturbance)
     res = simulate(
         ctrl,
@@ -380,6 +397,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--particulars", metavar="FILE")
     s.add_argument("--disturbance", default="default", help="disturbance preset: default | none")
     s.add_argument("--dt", type=float, default=0.01, help="integration step [s] (default 0.01)")
+    s.add_argument("--control-period", type=float, help="control period [s], a multiple of --dt (default: the preset's)")
+    s.add_argument("--max-angle-deg", type=float, help="override the rudder's angle limit [deg]")
+    s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
+    s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")
     s.add_argument("--settling-band", type=float, default=0.02, help="settling band fraction (default 0.02)")
     s.add_argument("--out", required=True, metavar="DIR")
     s.set_defaults(func=cmd_simulate)
