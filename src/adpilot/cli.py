@@ -100,22 +100,23 @@ def _deg_limit(name: str, v: float) -> float:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``adpilot simulate``: one run, its files."""
+    from .actuator import RudderLimits
     from .control.registry import make_controller
     from .disturbance import disturbance_preset
     from .report.runs import write_run
     from .scenarios import get_scenario
     from .simulate import simulate
 
-    from .actuator import RudderLimits
-
     ship = _ship(args.particulars)
     rudder = _rudder(args.rudder)
     if any(v is not None for v in (args.max_angle_deg, args.max_rate_degps, args.servo_tau_s)):
         rudder = RudderLimits(
-            max_angle_rad=rudder.max_angle_rad if args.max_angle_deg is None else _deg_limit("--max-angle-deg",
-                                                                                              args.max_angle_deg),
-            max_rate_radps=rudder.max_rate_radps if args.max_rate_degps is None else _deg_limit("--max-rate-degps",
-                                                                                                 args.max_rate_degps),
+            max_angle_rad=rudder.max_angle_rad
+            if args.max_angle_deg is None
+            else _deg_limit("--max-angle-deg", args.max_angle_deg),
+            max_rate_radps=rudder.max_rate_radps
+            if args.max_rate_degps is None
+            else _deg_limit("--max-rate-degps", args.max_rate_degps),
             servo_time_constant_s=rudder.servo_time_constant_s if args.servo_tau_s is None else args.servo_tau_s,
             name=f"{rudder.name}+custom",
         )
@@ -263,19 +264,14 @@ def _pair(s: str) -> tuple[float, float]:
 
 
 def _targets(spec: str) -> dict[str, float]:
-    import tomllib
-
     from .metrics import LEG_METRIC_NAMES
     from .report.reproduce import PAPER_TABLE2
 
     if spec == "paper-pid":
         return dict(PAPER_TABLE2["pid"])
-    try:
-        data = tomllib.loads(Path(spec).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("--fit-targets", spec, "file not found (or use 'paper-pid')") from None
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ConfigError("--fit-targets", spec, f"cannot be read as TOML ({exc})") from None
+    from .io import load_toml
+
+    data = load_toml(spec, "--fit-targets")
     t = data.get("targets")
     if not isinstance(t, dict) or not t:
         raise ConfigError("targets", t, "the file needs a non-empty [targets] table of metric = value")
@@ -397,7 +393,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--particulars", metavar="FILE")
     s.add_argument("--disturbance", default="default", help="disturbance preset: default | none")
     s.add_argument("--dt", type=float, default=0.01, help="integration step [s] (default 0.01)")
-    s.add_argument("--control-period", type=float, help="control period [s], a multiple of --dt (default: the preset's)")
+    s.add_argument("--control-period", type=float, help="control period [s], a multiple of --dt (default: preset)")
     s.add_argument("--max-angle-deg", type=float, help="override the rudder's angle limit [deg]")
     s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
     s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")

@@ -23,9 +23,49 @@ __all__ = [
     "atomic_write_text",
     "dumps_toml",
     "json_clean",
+    "load_toml",
     "write_csv",
     "write_json",
 ]
+
+
+def load_toml(path: str | Path, what: str, tables: tuple[str, ...] | None = None) -> dict[str, Any]:
+    """Read a TOML file; every failure is a one-line :class:`~adpilot.errors.ConfigError`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, for messages (e.g. ``"particulars"``).
+    tables : tuple of str, optional
+        The only top-level tables allowed, all required (e.g. ``("ship",)``).
+    """
+    import tomllib
+
+    from .errors import ConfigError
+
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(what, str(path), "file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(what, str(path), f"cannot be read ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(what, str(path), f"is not valid TOML ({exc})") from None
+    if tables is not None:
+        extra = sorted(set(data) - set(tables))
+        if extra:
+            raise ConfigError(
+                extra[0],
+                data[extra[0]],
+                f"unknown table; a {what} file holds only " + ", ".join(f"[{t}]" for t in tables),
+            )
+        for t in tables:
+            if t not in data:
+                raise ConfigError(t, None, f"missing [{t}] table")
+    return data
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:

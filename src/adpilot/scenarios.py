@@ -28,7 +28,6 @@ TOML schema::
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -160,21 +159,9 @@ def scenario_from_mapping(data: Any) -> Scenario:
 
 def load_scenario(path: str | Path) -> Scenario:
     """Load a scenario from a TOML file with a ``[scenario]`` table."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("scenario", str(path), "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("scenario", str(path), f"cannot be read ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("scenario", str(path), f"is not valid TOML ({exc})") from None
-    extra = set(data) - {"scenario"}
-    if extra:
-        k = sorted(extra)[0]
-        raise ConfigError(k, data[k], "unknown table; a scenario file holds only [scenario]")
-    if "scenario" not in data:
-        raise ConfigError("scenario", None, "missing [scenario] table")
+    from .io import load_toml
+
+    data = load_toml(path, "scenario", ("scenario",))
     return scenario_from_mapping(data["scenario"])
 
 

@@ -129,15 +129,9 @@ def controller_from_mapping(
 
 def load_controller_preset(path: str | Path) -> dict[str, Any]:
     """Read the ``[controller]`` table of a TOML preset file."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("controller", str(path), "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("controller", str(path), f"cannot be read ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("controller", str(path), f"is not valid TOML ({exc})") from None
+    from ..io import load_toml
+
+    data = load_toml(path, "controller")
     if "controller" not in data:
         raise ConfigError("controller", str(path), "missing [controller] table")
     return data["controller"]

@@ -6,7 +6,6 @@ All quantities are SI. The paper's Table 1 lists "m = 30 000 m³", which is the 
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -149,19 +148,7 @@ def load_particulars(path: str | Path) -> ShipParticulars:
     ConfigError
         If the file cannot be read or parsed, or its content is invalid.
     """
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("particulars", str(path), "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("particulars", str(path), f"cannot be read ({exc})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("particulars", str(path), f"is not valid TOML ({exc})") from None
-    extra = set(data) - {"ship"}
-    if extra:
-        key = sorted(extra)[0]
-        raise ConfigError(key, data[key], "unknown table; a particulars file holds only [ship]")
-    if "ship" not in data:
-        raise ConfigError("ship", None, "missing [ship] table")
+    from ..io import load_toml
+
+    data = load_toml(path, "particulars", ("ship",))
     return particulars_from_mapping(data["ship"])
