@@ -285,7 +285,7 @@ def _targets(spec: str) -> dict[str, float]:
 
 def cmd_tune(args: argparse.Namespace) -> int:
     """``adpilot tune``: tune PID gains by differential evolution."""
-    from .control.pid import PIDConfig, PIDController
+    from .control.pid import PIDController
     from .control.registry import make_controller
     from .disturbance import disturbance_preset
     from .report.tune_report import write_tune
@@ -369,7 +369,6 @@ def cmd_tune(args: argparse.Namespace) -> int:
         f"wrote {Path(args.out) / 'controller.toml'} (use it with --controller), tune.json, history.csv/png, "
         "response.csv/png"
     )
-    _ = PIDConfig
     return 0
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -85,4 +84,3 @@ def write_tune(result, start_run, tuned_run, out: str | Path, meta: dict[str, An
             strict=True,
         ),
     )
-    _ = math
