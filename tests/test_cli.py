@@ -174,8 +174,28 @@ def test_dt_must_divide_control_period(tmp_path, capsys):
 
 def test_simulate_explicit_limits_servo_and_control_period(tmp_path):
     out = tmp_path / "r"
-    assert main(["simulate", "--controller", "pid-fast", "--scenario", "turn-90-long", "--rudder", "fast",
-                 "--max-angle-deg", "20", "--servo-tau-s", "2.0", "--control-period", "0.1", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                "pid-fast",
+                "--scenario",
+                "turn-90-long",
+                "--rudder",
+                "fast",
+                "--max-angle-deg",
+                "20",
+                "--servo-tau-s",
+                "2.0",
+                "--control-period",
+                "0.1",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     import tomllib
 
     cfg = tomllib.loads((out / "config.toml").read_text())
@@ -190,6 +210,22 @@ def test_simulate_explicit_limits_servo_and_control_period(tmp_path):
 
 
 def test_simulate_bad_limit(tmp_path, capsys):
-    assert main(["simulate", "--controller", "pid-fast", "--scenario", "turn-90", "--rudder", "fast",
-                 "--max-rate-degps", "0", "--out", str(tmp_path / "r")]) == 2
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                "pid-fast",
+                "--scenario",
+                "turn-90",
+                "--rudder",
+                "fast",
+                "--max-rate-degps",
+                "0",
+                "--out",
+                str(tmp_path / "r"),
+            ]
+        )
+        == 2
+    )
     assert "--max-rate-degps" in capsys.readouterr().err

@@ -34,6 +34,9 @@ class ConfigError(ValueError):
         self.allowed = allowed
         super().__init__(f"{field} = {value!r}: {allowed}")
 
+    def __reduce__(self):  # picklable across worker processes
+        return (type(self), (self.field, self.value, self.allowed))
+
 
 def _as_float(field: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):

@@ -122,3 +122,23 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
     reproduce(tmp_path / "c", seeds=2, quiet=True, workers=1, jobs=jobs)
     assert (tmp_path / "b" / "table2.csv").read_text() == (tmp_path / "c" / "table2.csv").read_text()
     assert s1["seeds"] == 2
+
+
+def test_extra_controllers_from_files_and_bad_ones(tmp_path, capsys):
+    p = tmp_path / "my pid.toml"
+    p.write_text('[controller]\ntype = "pid"\nname = "mine"\nkp = 2.0\nkd = 40.0\ncontrol_period_s = 0.05\n')
+    from adpilot.report.reproduce import default_jobs
+
+    jobs = [j for j in default_jobs((str(p),)) if "preset" in j.label]
+    assert {j.scenario for j in jobs} == {"turn-90-long", "narrow-river-long"}
+    assert main(["reproduce", "--out", str(tmp_path / "o"), "--quick", "--controller", str(tmp_path / "nope.npz")]) == 2
+    assert "file not found" in capsys.readouterr().err
+
+
+def test_config_error_survives_pickling():
+    import pickle
+
+    from adpilot.errors import ConfigError
+
+    e = pickle.loads(pickle.dumps(ConfigError("a.b", 3, "must be > 4")))
+    assert str(e) == "a.b = 3: must be > 4" and e.field == "a.b"

@@ -131,6 +131,8 @@ def _extra_mode(spec: str) -> tuple[str, str]:
         meta, _ = read_meta(spec)
         limited = meta["rudder"].get("max_angle_rad") not in (None, float("inf"))
         return ("realistic" if limited else "paper"), f"{Path(spec).stem} (saved)"
+    if spec.endswith(".toml"):
+        return "realistic", f"{Path(spec).stem} (preset)"
     return "realistic", spec
 
 
@@ -174,8 +176,14 @@ def _run_key(job: Job, seed: int) -> str:
     return hashlib.sha256(ident.encode()).hexdigest()[:16]
 
 
+def _slug(label: str) -> str:
+    import re
+
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", label).strip("._") or "controller"
+
+
 def _run_path(out: Path, job: Job, seed: int) -> Path:
-    return out / "runs" / job.mode / job.scenario / job.label / f"seed{seed:03d}-{_run_key(job, seed)}.npz"
+    return out / "runs" / job.mode / job.scenario / _slug(job.label) / f"seed{seed:03d}-{_run_key(job, seed)}.npz"
 
 
 def _save_run(path: Path, result, legs: list[dict], key: str) -> None:
@@ -661,6 +669,8 @@ def reproduce(
     n = 3 if quick else seeds
     seed_list = list(range(n))
     t0 = time.monotonic()
+    for spec in extra_controllers:  # fail here, with a clear message, not in a worker
+        make_controller(spec, ship=ShipModel(), rudder=RUDDER_PRESETS["fast"])
     jobs = jobs if jobs is not None else default_jobs(tuple(extra_controllers))
     runs = run_jobs(jobs, seed_list, out, quiet=quiet, workers=workers)
     bounds = compute_bounds(out, MODE_SCENARIOS["realistic"], MODE_RUDDER["realistic"], quiet=quiet)
