@@ -229,3 +229,56 @@ def test_simulate_bad_limit(tmp_path, capsys):
         == 2
     )
     assert "--max-rate-degps" in capsys.readouterr().err
+
+
+def test_unwritable_out_is_a_one_line_error(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                "pid-fast",
+                "--scenario",
+                "turn-90",
+                "--rudder",
+                "fast",
+                "--out",
+                str(f / "sub"),
+            ]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "cannot read or write" in err
+
+
+@pytest.mark.parametrize(
+    "argv,fragment",
+    [
+        (["--dt", "-0.01"], "dt_s"),
+        (["--settling-band", "2"], "settling_band"),
+        (["--disturbance", "storm"], "disturbance"),
+    ],
+)
+def test_more_bad_simulate_input(tmp_path, capsys, argv, fragment):
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                "pid-fast",
+                "--scenario",
+                "turn-90",
+                "--rudder",
+                "fast",
+                *argv,
+                "--out",
+                str(tmp_path / "o"),
+            ]
+        )
+        == 2
+    )
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and fragment in err
