@@ -1,0 +1,23 @@
+"""The shipped examples keep working."""
+
+import runpy
+from pathlib import Path
+
+from adpilot.control import make_controller
+from adpilot.scenarios import load_scenario
+from adpilot.ship import load_particulars
+
+EX = Path(__file__).resolve().parents[1] / "examples"
+
+
+def test_example_inputs_load():
+    assert load_particulars(EX / "ship.toml").length_m == 60.0
+    assert len(load_scenario(EX / "zigzag.toml").legs) == 4
+    c = make_controller(str(EX / "parallel-lesser-reducing.toml"))
+    assert c.selection == "lesser-reducing" and c.adaptive.cfg.phi == 5e-6
+
+
+def test_compare_controllers_example_runs(capsys):
+    runpy.run_path(str(EX / "compare_controllers.py"), run_name="__main__")
+    out = capsys.readouterr().out
+    assert "time-optimal bound" in out and out.count("× bound") == 5
