@@ -108,7 +108,6 @@ def simulate(
     rudder: RudderLimits | None = None,
     disturbance: WhiteNoise | None = None,
     dt: float = 0.01,
-    control_period_s: float | None = None,
     integrator: str = "zoh",
     seed: int = 0,
     reset_controller: bool = True,
@@ -119,7 +118,8 @@ def simulate(
     Parameters
     ----------
     controller : Controller
-        Its context's ``control_period_s`` is used unless ``control_period_s`` is given.
+        Acts every ``controller.context.control_period_s`` (a multiple of ``dt``, within 1e-9
+        relative): the period is part of the controller, which uses it in its own math.
     scenario : Scenario
         Set-points and duration.
     ship : ShipModel, optional
@@ -130,15 +130,13 @@ def simulate(
         The ``default`` preset by default.
     dt : float
         Integration step [s].
-    control_period_s : float, optional
-        Control period [s], a multiple of ``dt`` (within 1e-9 relative).
     integrator : {"zoh", "rk4"}
         Exact zero-order hold (default) or RK4 with the inputs held over the step.
     seed : int
         Split into [noise, controller] generators by ``SeedSequence``.
     reset_controller : bool
-        Call ``controller.reset(rng)`` first (False keeps a pre-trained controller's state
-        but still resets nothing; the controller decides what ``reset`` keeps).
+        Call ``controller.reset(rng)`` first (re-initialise, with the seed's controller
+        generator); False keeps what the controller learned and only calls ``begin_episode()``.
     callback : callable, optional
         ``callback(k, obs, command) -> bool`` at each control instant; return True to stop early.
 
@@ -154,8 +152,7 @@ def simulate(
         raise ConfigError("simulation.integrator", integrator, f"must be one of {list(_INTEGRATORS)}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError("seed", seed, "must be a non-negative integer")
-    tc = controller.context.control_period_s if control_period_s is None else control_period_s
-    tc = check_finite_positive("simulation.control_period_s", tc)
+    tc = check_finite_positive("simulation.control_period_s", controller.context.control_period_s)
     m_ratio = tc / dt
     m = round(m_ratio)
     if m < 1 or abs(m_ratio - m) > 1e-9 * max(1.0, m_ratio):
