@@ -8,6 +8,8 @@ from adpilot.cli import main
 from adpilot.report.reproduce import PAPER_TABLE2
 from adpilot.report.runs import TRACE_COLUMNS
 
+SIM_FAST = ["simulate", "--controller", "pid-fast", "--scenario", "turn-90", "--rudder", "fast"]
+
 
 def test_ship_json_paper(capsys):
     assert main(["ship", "--json"]) == 0
@@ -234,22 +236,7 @@ def test_simulate_bad_limit(tmp_path, capsys):
 def test_unwritable_out_is_a_one_line_error(tmp_path, capsys):
     f = tmp_path / "afile"
     f.write_text("x")
-    assert (
-        main(
-            [
-                "simulate",
-                "--controller",
-                "pid-fast",
-                "--scenario",
-                "turn-90",
-                "--rudder",
-                "fast",
-                "--out",
-                str(f / "sub"),
-            ]
-        )
-        == 2
-    )
+    assert main([*SIM_FAST, "--out", str(f / "sub")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "cannot read or write" in err
 
@@ -263,22 +250,6 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys):
     ],
 )
 def test_more_bad_simulate_input(tmp_path, capsys, argv, fragment):
-    assert (
-        main(
-            [
-                "simulate",
-                "--controller",
-                "pid-fast",
-                "--scenario",
-                "turn-90",
-                "--rudder",
-                "fast",
-                *argv,
-                "--out",
-                str(tmp_path / "o"),
-            ]
-        )
-        == 2
-    )
+    assert main([*SIM_FAST, *argv, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and fragment in err

@@ -217,6 +217,30 @@ def _apply(p: Params, grads: Params, lr: float, max_norm: float) -> Params:
     return out
 
 
+def _critic_regress(
+    pc: Params,
+    x: np.ndarray,
+    u: np.ndarray,
+    scale: float,
+    target: float,
+    lr: float,
+    cycles: int,
+    threshold: float,
+    clip: float,
+    max_norm: float,
+) -> tuple[Params, float]:
+    """Gradient descent on ½e_c², e_c = scale·Q(x, u) − target (fixed); both critic forms are this."""
+    e_c = 0.0
+    for _ in range(cycles):
+        q, acts = critic_value(pc, x, u)
+        e_c = scale * q - target
+        if abs(e_c) < threshold:
+            break
+        grads, _ = mlp_backward(pc, acts, np.array([e_c * scale]), "linear")
+        pc = _apply(pc, _clip(grads, clip), lr, max_norm)
+    return pc, e_c
+
+
 def critic_td_step(
     pc: Params,
     x_prev: np.ndarray,
@@ -229,15 +253,7 @@ def critic_td_step(
     max_norm: float,
 ) -> tuple[Params, float]:
     """Forward-TD critic update toward a fixed ``target`` = γ(t) + αQ(t). Returns (params, e_c)."""
-    e_c = 0.0
-    for _ in range(cycles):
-        q, acts = critic_value(pc, x_prev, u_prev)
-        e_c = q - target
-        if abs(e_c) < threshold:
-            break
-        grads, _ = mlp_backward(pc, acts, np.array([e_c]), "linear")
-        pc = _apply(pc, _clip(grads, clip), lr, max_norm)
-    return pc, e_c
+    return _critic_regress(pc, x_prev, u_prev, 1.0, target, lr, cycles, threshold, clip, max_norm)
 
 
 def critic_paper_step(
@@ -254,15 +270,7 @@ def critic_paper_step(
     max_norm: float,
 ) -> tuple[Params, float]:
     """Eqs (7)–(8) as printed: e_c = αQ(t) − [Q(t−1) − γ(t)], Δw = −l_c e_c α ∂Q(t)/∂w."""
-    e_c = 0.0
-    for _ in range(cycles):
-        q, acts = critic_value(pc, x, u)
-        e_c = alpha * q - (q_prev - utility)
-        if abs(e_c) < threshold:
-            break
-        grads, _ = mlp_backward(pc, acts, np.array([e_c * alpha]), "linear")
-        pc = _apply(pc, _clip(grads, clip), lr, max_norm)
-    return pc, e_c
+    return _critic_regress(pc, x, u, alpha, q_prev - utility, lr, cycles, threshold, clip, max_norm)
 
 
 def actor_step(
