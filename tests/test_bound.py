@@ -107,7 +107,7 @@ def test_bound_cli(tmp_path, capsys):
         (["--to-deg", "0"], "--to-deg"),
         (["--band", "1.5"], "--band"),
         (["--grid-s", "-1"], "--grid-s"),
-        (["--max-angle-deg", "-5"], "max_angle_deg"),
+        (["--max-angle-deg", "-5"], "--max-angle-deg"),
         (["--rudder", "unlimited"], "--rudder"),
         (["--to-deg", "nan"], "--to-deg"),
     ],

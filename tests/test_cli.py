@@ -149,7 +149,7 @@ def test_bad_particulars_file_exit_2(tmp_path, capsys):
     )
     assert main(["ship", "--particulars", str(p)]) == 2
     err = capsys.readouterr().err
-    assert "ship.beam_m = 70.0" in err and "< length_m" in err and err.count("\n") == 1
+    assert "ship.beam_m = 70.0" in err and "B/L" in err and err.count("\n") == 1
 
 
 def test_dt_must_divide_control_period(tmp_path, capsys):
@@ -244,8 +244,8 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv,fragment",
     [
-        (["--dt", "-0.01"], "dt_s"),
-        (["--settling-band", "2"], "settling_band"),
+        (["--dt", "-0.01"], "--dt"),
+        (["--settling-band", "2"], "--settling-band"),
         (["--disturbance", "storm"], "disturbance"),
     ],
 )

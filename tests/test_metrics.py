@@ -37,11 +37,7 @@ def test_python_control_convention_equals_control_step_info(zeta, gain):
     t, y = second_order(zeta, gain=gain, T=40.0)
     ref = control.step_info(y, t)
     ours = step_info(t, y, convention="python-control")
-    for a, b in PC_FIELDS.items():
-        if a == "peak" and gain < 0:
-            # python-control reports |y| for a negative step; we keep the sign
-            assert getattr(ours, a) == pytest.approx(-ref[b], rel=1e-12)
-            continue
+    for a, b in PC_FIELDS.items():  # for either sign of the step, peak included (|y| for a step down)
         assert getattr(ours, a) == pytest.approx(ref[b], rel=1e-12, abs=1e-12), a
 
 
@@ -91,7 +87,8 @@ def test_step_down_and_offset_are_mirror_images():
     pc_up = step_info(t, y, convention="python-control")
     assert pc_down.overshoot == pytest.approx(pc_up.overshoot)
     assert pc_down.rise_time == pytest.approx(pc_up.rise_time)
-    assert pc_down.peak == pytest.approx(90.0 - 90.0 * pc_up.peak)
+    # python-control's peak is the magnitude of the largest excursion, shifted by the initial value
+    assert pc_down.peak == pytest.approx(90.0 + 90.0 * pc_up.peak)
 
 
 def test_explicit_zero_final_value_is_honoured():

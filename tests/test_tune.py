@@ -165,9 +165,9 @@ def test_fit_targets_recovers_the_paper_pid(tmp_path):
 @pytest.mark.parametrize(
     "argv,fragment",
     [
-        (["--kp-bounds", "5,1"], "kp_bounds"),
+        (["--kp-bounds", "5,1"], "--kp-bounds"),
         (["--kp-bounds", "x"], "--kp-bounds"),
-        (["--max-overshoot-pct", "-1"], "max_overshoot_pct"),
+        (["--max-overshoot-pct", "-1"], "--max-overshoot-pct"),
         (["--fit-targets", "/nonexistent.toml"], "--fit-targets"),
         (["--start", "parallel"], "--start"),
         (["--objective", "fastest"], "--objective"),

@@ -10,12 +10,13 @@ import argparse
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from . import __version__
-from .errors import ConfigError
+from .errors import ConfigError, RunAbortedError, check_in_range, short_repr
 
 __all__ = ["main"]
 
@@ -24,19 +25,53 @@ class _UsageError(Exception):
     pass
 
 
+#: Values that start with "-" but are numbers, not options: -1, -.5, -1e3, -inf, -nan, -1,5 (a pair).
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf\b|infinity\b|nan\b)", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *a, **kw) -> None:
+        super().__init__(*a, **kw)
+        # argparse treats "-inf" or "-1,5" as an option unless it looks like a negative number
+        self._negative_number_matcher = _NEGATIVE_VALUE
+
     def error(self, message: str) -> None:  # type: ignore[override]
-        raise _UsageError(message.replace("\n", " "))
+        raise _UsageError(short_text(" ".join(message.split())))
+
+
+def short_text(text: str, limit: int = 300) -> str:
+    """One line of at most ``limit`` characters (long echoes are cut in the middle)."""
+    text = " ".join(text.split())
+    if len(text) > limit:
+        keep = (limit - 5) // 2
+        text = f"{text[:keep]} ... {text[-keep:]}"
+    return text
 
 
 def _nonneg_int(s: str) -> int:
     try:
         v = int(s)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"invalid integer {s!r}") from None
+        raise argparse.ArgumentTypeError(f"invalid integer {short_repr(s)}") from None
     if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {short_repr(v)}")
+    if v > 2**63 - 1:
+        raise argparse.ArgumentTypeError(f"must be <= 2**63 - 1, got {short_repr(v)}")
     return v
+
+
+def _path(s: str) -> str:
+    if s.strip() == "":
+        raise argparse.ArgumentTypeError("must be a non-empty path, got ''")
+    if "\x00" in s:
+        raise argparse.ArgumentTypeError("must not contain a NUL character")
+    return s
+
+
+def _name(s: str) -> str:
+    if s.strip() == "":
+        raise argparse.ArgumentTypeError("must not be empty")
+    return s
 
 
 def _pos_int(s: str) -> int:
@@ -46,10 +81,23 @@ def _pos_int(s: str) -> int:
     return v
 
 
+def _count(hi: int):
+    """An integer in [1, hi] (a documented size limit)."""
+
+    def conv(s: str) -> int:
+        v = _pos_int(s)
+        if v > hi:
+            raise argparse.ArgumentTypeError(f"must be <= {hi}, got {short_repr(v)}")
+        return v
+
+    conv.__name__ = "integer"
+    return conv
+
+
 def _ship(path: str | None):
     from .ship import ShipModel, load_particulars
 
-    return ShipModel(load_particulars(path)) if path else ShipModel()
+    return ShipModel(load_particulars(path)) if path is not None else ShipModel()
 
 
 def _rudder(name: str):
@@ -92,10 +140,17 @@ def cmd_ship(args: argparse.Namespace) -> int:
     return 0
 
 
-def _deg_limit(name: str, v: float) -> float:
-    if not v > 0:
-        raise ConfigError(name, v, "must be > 0 (inf for no limit)")
-    return math.radians(v)
+def _deg_limit(name: str, v: float, hi: float) -> float:
+    """A rudder limit typed in degrees: in (0, hi], or inf for none."""
+    if math.isinf(v) and v > 0:
+        return math.inf
+    return math.radians(check_in_range(name, v, 0.0, hi, lo_open=True))
+
+
+#: Flag-level limits (documented in docs/files.md).
+MAX_RUDDER_ANGLE_DEG = 90.0
+MAX_RUDDER_RATE_DEGPS = 1000.0
+MAX_SERVO_TAU_S = 100.0
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -105,22 +160,28 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from .disturbance import disturbance_preset
     from .report.runs import write_run
     from .scenarios import get_scenario
-    from .simulate import simulate
+    from .simulate import check_run_size, simulate
 
+    check_in_range("--settling-band", args.settling_band, 0.0, 1.0, lo_open=True, hi_open=True)
+    if args.control_period is not None:
+        args.flags["controller.control_period_s"] = "--control-period"
     ship = _ship(args.particulars)
     rudder = _rudder(args.rudder)
     if any(v is not None for v in (args.max_angle_deg, args.max_rate_degps, args.servo_tau_s)):
         rudder = RudderLimits(
             max_angle_rad=rudder.max_angle_rad
             if args.max_angle_deg is None
-            else _deg_limit("--max-angle-deg", args.max_angle_deg),
+            else _deg_limit("--max-angle-deg", args.max_angle_deg, MAX_RUDDER_ANGLE_DEG),
             max_rate_radps=rudder.max_rate_radps
             if args.max_rate_degps is None
-            else _deg_limit("--max-rate-degps", args.max_rate_degps),
-            servo_time_constant_s=rudder.servo_time_constant_s if args.servo_tau_s is None else args.servo_tau_s,
+            else _deg_limit("--max-rate-degps", args.max_rate_degps, MAX_RUDDER_RATE_DEGPS),
+            servo_time_constant_s=rudder.servo_time_constant_s
+            if args.servo_tau_s is None
+            else check_in_range("--servo-tau-s", args.servo_tau_s, 0.0, MAX_SERVO_TAU_S),
             name=f"{rudder.name}+custom",
         )
     scenario = get_scenario(args.scenario)
+    check_run_size(scenario, args.dt)
     ctrl = make_controller(args.controller, ship=ship, rudder=rudder, control_period_s=args.control_period)
     dist = disturbance_preset(args.disturbance)
     res = simulate(
@@ -195,9 +256,17 @@ def _limits(args: argparse.Namespace):
 
     if args.max_angle_deg is not None or args.max_rate_degps is not None:
         base = _rudder(args.rudder) if args.rudder else RudderLimits()
-        angle = args.max_angle_deg if args.max_angle_deg is not None else math.degrees(base.max_angle_rad)
-        rate = args.max_rate_degps if args.max_rate_degps is not None else math.degrees(base.max_rate_radps)
-        return RudderLimits.from_deg(angle, rate, name="custom")
+        angle = (
+            _deg_limit("--max-angle-deg", args.max_angle_deg, MAX_RUDDER_ANGLE_DEG)
+            if args.max_angle_deg is not None
+            else base.max_angle_rad
+        )
+        rate = (
+            _deg_limit("--max-rate-degps", args.max_rate_degps, MAX_RUDDER_RATE_DEGPS)
+            if args.max_rate_degps is not None
+            else base.max_rate_radps
+        )
+        return RudderLimits(angle, rate, name="custom")
     return _rudder(args.rudder or "fast")
 
 
@@ -205,24 +274,18 @@ def cmd_bound(args: argparse.Namespace) -> int:
     """``adpilot bound``: time-optimal bounds by linear programming."""
     from .bound import time_optimal_bounds
     from .report.bound_report import write_bound
+    from .scenarios import HEADING_RANGE_DEG
 
-    ship = _ship(args.particulars)
-    lim = _limits(args)
-    for name, v in (
-        ("--from-deg", args.from_deg),
-        ("--to-deg", args.to_deg),
-        ("--band", args.band),
-        ("--grid-s", args.grid_s),
-        ("--tail-s", args.tail_s),
-    ):
-        if not math.isfinite(v):
-            raise ConfigError(name, v, "must be finite")
-    if not 0.0 < args.band < 1.0:
-        raise ConfigError("--band", args.band, "must be in (0, 1)")
-    if not 0.0 < args.grid_s <= 10.0:
-        raise ConfigError("--grid-s", args.grid_s, "must be in (0, 10]")
+    check_in_range("--from-deg", args.from_deg, *HEADING_RANGE_DEG)
+    check_in_range("--to-deg", args.to_deg, *HEADING_RANGE_DEG)
+    check_in_range("--band", args.band, 0.0, 1.0, lo_open=True, hi_open=True)
+    check_in_range("--grid-s", args.grid_s, 0.01, 10.0)
+    if args.tail_s is not None:
+        check_in_range("--tail-s", args.tail_s, 0.0, 1000.0, lo_open=True)
     if args.from_deg == args.to_deg:
         raise ConfigError("--to-deg", args.to_deg, "must differ from --from-deg")
+    ship = _ship(args.particulars)
+    lim = _limits(args)
     if not math.isfinite(lim.max_angle_rad):
         raise ConfigError("--rudder", lim.name, "a bound needs a finite angle limit (fast, solas or --max-angle-deg)")
     res = time_optimal_bounds(
@@ -243,12 +306,19 @@ def cmd_bound(args: argparse.Namespace) -> int:
         "max_rate_degps": math.degrees(lim.max_rate_radps),
         "band": args.band,
         "grid_s": args.grid_s,
-        "tail_s": args.tail_s,
+        "tail_s": res["settle-in-band"].tail_s,
+        "tail_auto": args.tail_s is None,
+        "tail_converged": res["settle-in-band"].tail_converged,
         "ship": ship.particulars.to_dict(),
     }
     s = write_bound(res, args.out, meta)
     for k, v in s["times_s"].items():
-        print(f"{k}: {v:.2f} s")
+        print(f"{k}: {v:.2f} s" if math.isfinite(v) else f"{k}: not reachable within the LP horizon")
+    sib = res["settle-in-band"]
+    print(
+        f"settle-in-band tail: {sib.tail_s:g} s"
+        + (" (doubling it changes the bound by less than a grid step)" if sib.tail_converged else " (fixed)")
+    )
     print(
         f"wrote {Path(args.out) / 'summary.json'}, first-reach.csv, reach-and-stop.csv, settle-in-band.csv, bound.png"
     )
@@ -259,7 +329,7 @@ def _pair(s: str) -> tuple[float, float]:
     try:
         a, b = (float(x) for x in s.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected LOW,HIGH, got {s!r}") from None
+        raise argparse.ArgumentTypeError(f"expected LOW,HIGH, got {short_repr(s)}") from None
     return a, b
 
 
@@ -380,16 +450,18 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
 
     s = sub.add_parser("ship", help="print the ship model (A, B, eigenvalues, Nomoto)")
-    s.add_argument("--particulars", metavar="FILE", help="TOML file with a [ship] table (default: paper Table 1)")
+    s.add_argument(
+        "--particulars", type=_path, metavar="FILE", help="TOML file with a [ship] table (default: paper Table 1)"
+    )
     s.add_argument("--json", action="store_true", help="print one JSON object")
-    s.set_defaults(func=cmd_ship)
+    s.set_defaults(func=cmd_ship, flags={})
 
     s = sub.add_parser("simulate", help="simulate one closed-loop run and write its files")
-    s.add_argument("--controller", required=True, help="preset name or preset/saved-controller file")
-    s.add_argument("--scenario", required=True, help="scenario name or TOML file")
+    s.add_argument("--controller", type=_name, required=True, help="preset name or preset/saved-controller file")
+    s.add_argument("--scenario", type=_name, required=True, help="scenario name or TOML file")
     s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
     s.add_argument("--seed", type=_nonneg_int, default=0)
-    s.add_argument("--particulars", metavar="FILE")
+    s.add_argument("--particulars", type=_path, metavar="FILE")
     s.add_argument("--disturbance", default="default", help="disturbance preset: default | none")
     s.add_argument("--dt", type=float, default=0.01, help="integration step [s] (default 0.01)")
     s.add_argument("--control-period", type=float, help="control period [s], a multiple of --dt (default: preset)")
@@ -397,43 +469,46 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
     s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")
     s.add_argument("--settling-band", type=float, default=0.02, help="settling band fraction (default 0.02)")
-    s.add_argument("--out", required=True, metavar="DIR")
-    s.set_defaults(func=cmd_simulate)
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.set_defaults(func=cmd_simulate, flags={"simulation.dt_s": "--dt", "seed": "--seed"})
 
     s = sub.add_parser("reproduce", help="reproduce the paper's experiments into a folder")
-    s.add_argument("--out", required=True, metavar="DIR")
-    s.add_argument("--seeds", type=_pos_int, default=20, help="number of seeds (default 20)")
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.add_argument("--seeds", type=_count(1000), default=20, help="number of seeds (default 20, at most 1000)")
     s.add_argument("--quick", action="store_true", help="short smoke version (3 seeds)")
     s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.add_argument(
         "--jobs",
-        type=_pos_int,
+        type=_count(256),
         default=min(2, os.cpu_count() or 1),
         help="worker processes (default: up to 2); results do not depend on it",
     )
     s.add_argument(
         "--controller",
         action="append",
+        type=_path,
         metavar="FILE",
         help="also run a saved controller (.npz from adpilot train), in the mode of its rudder",
     )
-    s.set_defaults(func=cmd_reproduce)
+    s.set_defaults(func=cmd_reproduce, flags={})
 
     s = sub.add_parser("train", help="pre-train a learning controller over episodes and save it (.npz)")
-    s.add_argument("--controller", required=True, help="learning controller preset (adhdp, parallel, rbf, ...)")
-    s.add_argument("--scenario", required=True)
+    s.add_argument(
+        "--controller", type=_name, required=True, help="learning controller preset (adhdp, parallel, rbf, ...)"
+    )
+    s.add_argument("--scenario", type=_name, required=True)
     s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
-    s.add_argument("--episodes", type=_pos_int, default=10)
+    s.add_argument("--episodes", type=_count(100_000), default=10)
     s.add_argument("--seed", type=_nonneg_int, default=0)
-    s.add_argument("--particulars", metavar="FILE")
+    s.add_argument("--particulars", type=_path, metavar="FILE")
     s.add_argument("--disturbance", default="default")
     s.add_argument("--resume", action="store_true", help="continue an interrupted training run in --out")
     s.add_argument("--quiet", action="store_true")
-    s.add_argument("--out", required=True, metavar="FILE.npz")
-    s.set_defaults(func=cmd_train)
+    s.add_argument("--out", type=_path, required=True, metavar="FILE.npz")
+    s.set_defaults(func=cmd_train, flags={"out": "--out", "seed": "--seed"})
 
     s = sub.add_parser("bound", help="time-optimal bounds (LP): first reach, reach and stop, settle in band")
-    s.add_argument("--particulars", metavar="FILE")
+    s.add_argument("--particulars", type=_path, metavar="FILE")
     s.add_argument("--rudder", choices=["fast", "solas"], help="rudder preset (default fast)")
     s.add_argument("--max-angle-deg", type=float, help="explicit angle limit [deg]")
     s.add_argument("--max-rate-degps", type=float, help="explicit rate limit [deg/s] (inf for none)")
@@ -441,17 +516,23 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--to-deg", type=float, default=90.0)
     s.add_argument("--band", type=float, default=0.02, help="settling band fraction (default 0.02)")
     s.add_argument("--grid-s", type=float, default=0.25, help="zero-order-hold grid step [s] (default 0.25)")
-    s.add_argument("--tail-s", type=float, default=60.0, help="time allowed to come to rest in the band [s]")
-    s.add_argument("--out", required=True, metavar="DIR")
-    s.set_defaults(func=cmd_bound)
+    s.add_argument(
+        "--tail-s",
+        type=float,
+        default=None,
+        help="time allowed to come to rest in the band [s] (default: grown from 60 s until it no longer matters)",
+    )
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.set_defaults(func=cmd_bound, flags={"tail_s": "--tail-s", "t_max": "--grid-s"})
 
     s = sub.add_parser("tune", help="tune PID gains (differential evolution) and write a preset")
-    s.add_argument("--scenario", required=True)
+    s.add_argument("--scenario", type=_name, required=True)
     s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
-    s.add_argument("--particulars", metavar="FILE")
+    s.add_argument("--particulars", type=_path, metavar="FILE")
     s.add_argument("--objective", default="settling", choices=["itae", "iae", "settling", "weighted"])
     s.add_argument(
         "--fit-targets",
+        type=_path,
         metavar="paper-pid|FILE",
         help="fit gains to target metrics instead (the paper's PID column, or a TOML [targets] table)",
     )
@@ -461,11 +542,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument(
         "--w-effort", type=float, default=0.0, help="weight of rudder travel [deg] in the weighted objective"
     )
-    s.add_argument("--seeds", type=_pos_int, default=3, help="disturbance seeds per evaluation (worst case)")
+    s.add_argument("--seeds", type=_count(100), default=3, help="disturbance seeds per evaluation (worst case)")
     s.add_argument("--seed", type=_nonneg_int, default=0, help="optimiser seed")
-    s.add_argument("--maxiter", type=_pos_int, default=30)
-    s.add_argument("--popsize", type=_pos_int, default=10)
-    s.add_argument("--start", metavar="PRESET", help="starting PID (preset name or file), e.g. pid-fast")
+    s.add_argument("--maxiter", type=_count(10_000), default=30)
+    s.add_argument("--popsize", type=_count(1000), default=10)
+    s.add_argument("--start", type=_name, metavar="PRESET", help="starting PID (preset name or file), e.g. pid-fast")
     s.add_argument("--kp-bounds", type=_pair, default=(0.05, 50.0), metavar="LO,HI")
     s.add_argument("--ki-bounds", type=_pair, default=(0.0, 0.05), metavar="LO,HI")
     s.add_argument("--kd-bounds", type=_pair, default=(0.5, 500.0), metavar="LO,HI")
@@ -475,10 +556,28 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--control-period", type=float, default=0.05, help="[s]")
     s.add_argument("--dt", type=float, default=0.05, help="integration step [s]")
     s.add_argument("--disturbance", default="default")
-    s.add_argument("--name", default="pid-tuned")
+    s.add_argument("--name", type=_name, default="pid-tuned")
     s.add_argument("--quiet", action="store_true")
-    s.add_argument("--out", required=True, metavar="DIR")
-    s.set_defaults(func=cmd_tune)
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.set_defaults(
+        func=cmd_tune,
+        flags={
+            "kp_bounds": "--kp-bounds",
+            "ki_bounds": "--ki-bounds",
+            "kd_bounds": "--kd-bounds",
+            "max_overshoot_pct": "--max-overshoot-pct",
+            "max_rudder_travel_deg": "--max-rudder-travel-deg",
+            "simulation.dt_s": "--dt",
+            "controller.control_period_s": "--control-period",
+            "controller.filter_coefficient": "--filter-coefficient",
+            "controller.derivative_on": "--derivative-on",
+            "controller.anti_windup": "--anti-windup",
+            "weights.iae": "--w-iae",
+            "weights.effort": "--w-effort",
+            "settling_band": "--settling-band",
+            "n_seeds": "--seeds",
+        },
+    )
 
     for hook in _EXTRA_COMMANDS:
         hook(sub)
@@ -492,6 +591,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point. Returns the exit status (0 ok, 2 bad input)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
+    args = None
     try:
         args = parser.parse_args(argv)
         return int(args.func(args) or 0)
@@ -499,15 +599,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"adpilot: error: {exc}", file=sys.stderr)
         return 2
     except ConfigError as exc:
-        print(f"adpilot: error: {exc}", file=sys.stderr)
+        flags = getattr(args, "flags", None) or {}
+        if exc.field in flags:
+            exc = ConfigError(flags[exc.field], exc.value, exc.allowed)
+        print(f"adpilot: error: {short_text(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # e.g. --out names a file, or a folder that cannot be written
         where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-        print(f"adpilot: error: cannot read or write{where}: {exc.strerror or exc}", file=sys.stderr)
+        print(f"adpilot: error: cannot read or write{short_text(where)}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("adpilot: interrupted (finished runs are kept; run again to resume)", file=sys.stderr)
         return 130
+    except RunAbortedError as exc:
+        print(f"adpilot: error: {short_text(str(exc))}", file=sys.stderr)
+        return 1
+    except MemoryError:
+        print("adpilot: error: out of memory (finished runs are kept; try a smaller run)", file=sys.stderr)
+        return 1
+    except Exception as exc:  # never a traceback: one line, and how to get the details
+        if os.environ.get("ADPILOT_DEBUG"):
+            raise
+        print(
+            f"adpilot: internal error: {type(exc).__name__}: {short_text(str(exc), 200)} "
+            "(please report it; ADPILOT_DEBUG=1 shows the traceback)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import types
 import typing
 from typing import Any, TypeVar
 
 from .errors import ConfigError
 
-__all__ = ["config_from_mapping", "config_to_dict"]
+__all__ = ["check_type", "config_from_mapping", "config_to_dict"]
 
 T = TypeVar("T")
 
@@ -26,8 +27,74 @@ def config_to_dict(cfg: Any) -> dict[str, Any]:
     return conv(cfg)
 
 
+def _type_name(hint: Any) -> str:
+    origin = typing.get_origin(hint)
+    if origin is tuple:
+        args = typing.get_args(hint)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {_type_name(args[0])}s"
+        return f"a list of {len(args)} " + (f"{_type_name(args[0])}s" if len(set(args)) == 1 else "values")
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in typing.get_args(hint))
+    return {float: "number", int: "integer", bool: "boolean", str: "string", type(None): "omitted"}.get(
+        hint, getattr(hint, "__name__", str(hint))
+    )
+
+
+def check_type(hint: Any, v: Any, where: str) -> Any:
+    """``v`` checked against the type ``hint`` of a config field (lists become tuples).
+
+    Numbers may be int or float (not bool) for a ``float`` field; ``int`` fields take only
+    integers; a tuple field takes a list of the right length and element types; ``X | None``
+    takes ``X`` or nothing. Raises a one-line :class:`ConfigError` naming the field.
+    """
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(hint)
+        if v is None and type(None) in args:
+            return None
+        for a in args:
+            if a is type(None):
+                continue
+            try:
+                return check_type(a, v, where)
+            except ConfigError:
+                continue
+        raise ConfigError(where, v, f"must be {_type_name(hint)}")
+    if origin is tuple:
+        args = typing.get_args(hint)
+        if not isinstance(v, (list, tuple)):
+            raise ConfigError(where, v, f"must be {_type_name(hint)}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(check_type(args[0], x, f"{where}[{i}]") for i, x in enumerate(v))
+        if len(v) != len(args):
+            raise ConfigError(where, v, f"must be {_type_name(hint)}")
+        return tuple(check_type(a, x, f"{where}[{i}]") for i, (a, x) in enumerate(zip(args, v)))
+    if hint is float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ConfigError(where, v, "must be a number")
+        return v
+    if hint is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ConfigError(where, v, "must be an integer")
+        return v
+    if hint is bool:
+        if not isinstance(v, bool):
+            raise ConfigError(where, v, "must be true or false")
+        return v
+    if hint is str:
+        if not isinstance(v, str):
+            raise ConfigError(where, v, "must be a string")
+        return v
+    return v
+
+
 def config_from_mapping(cls: type[T], data: Any, where: str) -> T:
-    """Build ``cls`` from ``data``: unknown keys are an error; nested dataclasses and tuples are rebuilt."""
+    """Build ``cls`` from ``data``: unknown keys are an error; every value is checked against its type.
+
+    Nested dataclasses are built recursively, lists become tuples; range checks are the
+    dataclass's own (``__post_init__``).
+    """
     if dataclasses.is_dataclass(data) and isinstance(data, cls):
         return data
     if not isinstance(data, dict):
@@ -40,9 +107,10 @@ def config_from_mapping(cls: type[T], data: Any, where: str) -> T:
             raise ConfigError(f"{where}.{k}", v, f"unknown key; allowed: {sorted(names)}")
         hint = hints.get(k)
         if isinstance(hint, type) and dataclasses.is_dataclass(hint):
-            v = config_from_mapping(hint, v, f"{where}.{k}")
-        elif typing.get_origin(hint) is tuple and isinstance(v, list):
-            v = tuple(v)
+            if not (dataclasses.is_dataclass(v) and isinstance(v, hint)):
+                v = config_from_mapping(hint, v, f"{where}.{k}")
+        else:
+            v = check_type(hint, v, f"{where}.{k}")
         kwargs[k] = v
     try:
         return cls(**kwargs)

@@ -7,12 +7,32 @@ field, the offending value and what is allowed. The CLI turns it into exit statu
 from __future__ import annotations
 
 __all__ = [
+    "MAX_ECHO",
     "ConfigError",
+    "RunAbortedError",
     "check_finite_positive",
     "check_in_range",
     "check_int",
     "check_nonnegative",
+    "short_repr",
 ]
+
+
+#: Longest value echoed in an error message; longer ones are cut in the middle.
+MAX_ECHO = 80
+
+
+def short_repr(value: object, limit: int = MAX_ECHO) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters (a huge value is never echoed in full)."""
+    try:
+        r = repr(value)
+    except Exception:  # a value whose repr fails (e.g. deeply nested): name its type
+        r = f"<{type(value).__name__}>"
+    r = " ".join(r.split())
+    if len(r) > limit:
+        keep = (limit - 5) // 2
+        r = f"{r[:keep]} ... {r[-keep:]}"
+    return r
 
 
 class ConfigError(ValueError):
@@ -32,16 +52,23 @@ class ConfigError(ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {value!r}: {allowed}")
+        super().__init__(f"{field} = {short_repr(value)}: {' '.join(str(allowed).split())}")
 
     def __reduce__(self):  # picklable across worker processes
         return (type(self), (self.field, self.value, self.allowed))
 
 
+class RunAbortedError(RuntimeError):
+    """A long run stopped for a reason other than bad input; finished work is kept (CLI exit 1)."""
+
+
 def _as_float(field: str, value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(field, value, "must be a number")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise ConfigError(field, value, "must be finite") from None
     if x != x or x in (float("inf"), float("-inf")):
         raise ConfigError(field, value, "must be finite")
     return x

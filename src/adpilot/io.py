@@ -7,6 +7,7 @@ place (``os.replace``), so a crash leaves either the old file or the new one, ne
 from __future__ import annotations
 
 import csv
+import glob
 import io
 import json
 import math
@@ -19,14 +20,50 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "MAX_INPUT_BYTES",
     "atomic_write_bytes",
     "atomic_write_text",
+    "clean_stale_tmp",
     "dumps_toml",
     "json_clean",
     "load_toml",
+    "read_limited",
     "write_csv",
     "write_json",
 ]
+
+
+#: Largest input file (TOML) adpilot reads [bytes]; anything larger is refused, not read.
+MAX_INPUT_BYTES = 1 << 20
+
+
+def read_limited(path: str | Path, what: str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes; every failure a one-line ConfigError.
+
+    An empty path, a folder, a device (``/dev/zero``) or a file larger than ``limit`` is refused
+    without reading it whole.
+    """
+    from .errors import ConfigError
+
+    if str(path) == "":
+        raise ConfigError(what, "", "must be a file path (an empty one was given)")
+    path = Path(path)
+    try:
+        if not path.exists():
+            raise ConfigError(what, str(path), "file not found")
+        if path.is_dir():
+            raise ConfigError(what, str(path), "is a folder; a file is needed")
+        if not path.is_file():
+            raise ConfigError(what, str(path), "is not a regular file")
+        with open(path, "rb") as fh:
+            data = fh.read(limit + 1)
+    except ConfigError:
+        raise
+    except OSError as exc:
+        raise ConfigError(what, str(path), f"cannot be read ({exc.strerror or exc})") from None
+    if len(data) > limit:
+        raise ConfigError(what, str(path), f"is larger than the {limit // 1024} KiB an adpilot input file may have")
+    return data
 
 
 def load_toml(path: str | Path, what: str, tables: tuple[str, ...] | None = None) -> dict[str, Any]:
@@ -35,7 +72,7 @@ def load_toml(path: str | Path, what: str, tables: tuple[str, ...] | None = None
     Parameters
     ----------
     path : str or Path
-        The file.
+        The file (a regular file of at most :data:`MAX_INPUT_BYTES`).
     what : str
         What the file is, for messages (e.g. ``"particulars"``).
     tables : tuple of str, optional
@@ -45,15 +82,17 @@ def load_toml(path: str | Path, what: str, tables: tuple[str, ...] | None = None
 
     from .errors import ConfigError
 
-    path = Path(path)
+    raw = read_limited(path, what)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(what, str(path), "file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(what, str(path), f"cannot be read ({exc})") from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(what, str(path), "is not UTF-8 text") from None
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(what, str(path), f"is not valid TOML ({exc})") from None
+    except RecursionError:
+        raise ConfigError(what, str(path), "is nested too deeply to be a valid input file") from None
     if tables is not None:
         extra = sorted(set(data) - set(tables))
         if extra:
@@ -68,16 +107,72 @@ def load_toml(path: str | Path, what: str, tables: tuple[str, ...] | None = None
     return data
 
 
+_TMP_SUFFIX = ".tmp"
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def clean_stale_tmp(folder: str | Path, name: str | None = None) -> list[Path]:
+    """Remove temporary files left in ``folder`` by writers that were killed; return them.
+
+    A temporary file is named ``.{target}.{pid}.{random}.tmp``; it is stale when its writer
+    process no longer exists. With ``name`` only the temporaries of that target are looked at.
+    """
+    folder = Path(folder)
+    removed = []
+    pattern = f".{glob.escape(name)}.*{_TMP_SUFFIX}" if name else f".*{_TMP_SUFFIX}"
+    try:
+        candidates = list(folder.glob(pattern))
+    except OSError:
+        return removed
+    for p in candidates:
+        parts = p.name.rsplit(".", 3)
+        # parts: [".target", pid, random, "tmp"]
+        try:
+            pid = int(parts[-3])
+        except (ValueError, IndexError):
+            continue
+        if pid == os.getpid() or _pid_alive(pid):
+            continue
+        try:
+            p.unlink()
+            removed.append(p)
+        except OSError:
+            pass
+    return removed
+
+
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file + rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file + rename).
+
+    The file gets the usual permissions (0666 less the umask, as ``open`` would give), not the
+    private mode of the temporary file. Temporaries that killed writers left for the same target
+    are removed.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    clean_stale_tmp(path.parent, path.name)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=_TMP_SUFFIX, dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

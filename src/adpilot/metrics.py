@@ -21,9 +21,10 @@ convention for the final value):
 ``"python-control"``: the formulas of ``control.step_info`` applied to y − y₀ (rise 10 → 90 %,
 settling at the first sample after the last one outside the band, peak = max |y − y₀|), with
 the same sample-based (not interpolated) times. For a response starting at 0 with a positive
-step, every number equals ``control.step_info(y, t)``; python-control treats a final value of 0
-as "not given" and assumes y₀ = 0, which we do not; for a negative step our ``peak`` keeps its
-sign (python-control reports |y|).
+step, and for a response from 0 with a negative step, every number equals
+``control.step_info(y, t)`` (``peak`` is then the magnitude max |y − y₀|, shifted by y₀, as
+python-control reports it); python-control treats a final value of 0 as "not given" and assumes
+y₀ = 0, which we do not.
 
 A quantity that is undefined (never reaches the level, never settles, zero step) is NaN and
 ``reasons[name]`` says why; it is never a misleading number.
@@ -193,7 +194,7 @@ def step_info(
         y_us = float(d[us_idx])
         undershoot = (-100.0 * y_us / a) if sgn * y_us < 0 else 0.0
         pk = int(np.abs(d).argmax())
-        peak = y0 + sgn * float(np.abs(d[pk]))
+        peak = y0 + float(np.abs(d[pk]))  # python-control: the peak's magnitude, whatever the step's sign
         peak_time = float(t[pk] - t[0])
         return StepInfo(
             rise,

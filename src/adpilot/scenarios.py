@@ -32,9 +32,25 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .errors import ConfigError, check_finite_positive
+from .errors import ConfigError, check_in_range
 
-__all__ = ["SCENARIOS", "Scenario", "get_scenario", "load_scenario", "scenario_from_mapping"]
+__all__ = [
+    "HEADING_RANGE_DEG",
+    "MAX_DURATION_S",
+    "MAX_SETPOINTS",
+    "SCENARIOS",
+    "Scenario",
+    "get_scenario",
+    "load_scenario",
+    "scenario_from_mapping",
+]
+
+#: Longest scenario [s] (a day and a bit); the number of steps is limited too, by the simulator.
+MAX_DURATION_S = 100_000.0
+#: Set-points and the initial heading must lie in this range [deg].
+HEADING_RANGE_DEG = (-360.0, 360.0)
+#: Most set-points a scenario may have.
+MAX_SETPOINTS = 10_000
 
 
 @dataclass(frozen=True)
@@ -58,9 +74,14 @@ class Scenario:
     initial_heading_rad: float = 0.0
 
     def __post_init__(self) -> None:
-        check_finite_positive("scenario.duration_s", self.duration_s)
+        check_in_range("scenario.duration_s", self.duration_s, 0.0, MAX_DURATION_S, lo_open=True)
+        if not isinstance(self.name, str) or not self.name or len(self.name) > 200:
+            raise ConfigError("scenario.name", self.name, "must be a non-empty string of at most 200 characters")
         if not self.setpoints:
             raise ConfigError("scenario.setpoint", [], "at least one set-point is required")
+        if len(self.setpoints) > MAX_SETPOINTS:
+            raise ConfigError("scenario.setpoint", f"{len(self.setpoints)} set-points", f"at most {MAX_SETPOINTS}")
+        check_in_range("scenario.initial_heading_deg", math.degrees(self.initial_heading_rad), *HEADING_RANGE_DEG)
         times = [t for t, _ in self.setpoints]
         if times[0] != 0.0:
             raise ConfigError("scenario.setpoint[0].t_s", times[0], "the first set-point must be at t_s = 0")
@@ -74,8 +95,7 @@ class Scenario:
                 "scenario.duration_s", self.duration_s, f"must be > the last set-point time {times[-1]:g}"
             )
         for i, (_, h) in enumerate(self.setpoints):
-            if not math.isfinite(h):
-                raise ConfigError(f"scenario.setpoint[{i}].heading_deg", h, "must be finite")
+            check_in_range(f"scenario.setpoint[{i}].heading_deg", math.degrees(h), *HEADING_RANGE_DEG)
 
     @property
     def legs(self) -> list[tuple[float, float, float]]:
@@ -169,6 +189,8 @@ def get_scenario(name_or_path: str) -> Scenario:
     """A registered scenario by name, or one loaded from a ``.toml`` path."""
     if name_or_path in SCENARIOS:
         return SCENARIOS[name_or_path]
+    if name_or_path == "":
+        raise ConfigError("scenario", "", f"must be one of {sorted(SCENARIOS)} or a .toml file (empty given)")
     if name_or_path.endswith(".toml") or Path(name_or_path).exists():
         return load_scenario(name_or_path)
     raise ConfigError("scenario", name_or_path, f"unknown scenario; allowed: {sorted(SCENARIOS)} or a .toml file")

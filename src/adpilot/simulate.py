@@ -20,14 +20,61 @@ import numpy as np
 from .actuator import RUDDER_PRESETS, RudderLimits, actuator_step
 from .control.base import Controller, Observation, utility_eq28, wrap_angle
 from .disturbance import DISTURBANCE_PRESETS, WhiteNoise
-from .errors import ConfigError, check_finite_positive
+from .errors import ConfigError, check_finite_positive, check_in_range
 from .integrate import rk4_step, zoh_discretise
 from .scenarios import Scenario
 from .ship.model import ShipModel
 
-__all__ = ["SimResult", "simulate", "spawn_generators"]
+__all__ = ["DT_RANGE_S", "MAX_SEED", "MAX_STEPS", "SimResult", "check_run_size", "simulate", "spawn_generators"]
 
 _INTEGRATORS = ("zoh", "rk4")
+
+#: Most integration steps one run may have (≈ 300 MB of memory at the limit; docs/files.md).
+MAX_STEPS = 1_000_000
+#: Allowed integration steps [s].
+DT_RANGE_S = (1e-4, 10.0)
+#: Largest seed (seeds are stored as 64-bit integers).
+MAX_SEED = 2**63 - 1
+
+
+def check_run_size(scenario: Scenario, dt: float, control_period_s: float | None = None) -> int:
+    """Validate ``dt`` (and the control period) against the scenario; return the number of steps.
+
+    Refuses a ``dt`` outside :data:`DT_RANGE_S`, a run of more than :data:`MAX_STEPS` steps or of
+    none, set-points closer together than one step, and a control period that is not a positive
+    multiple of ``dt`` or longer than the run, each with a one-line :class:`ConfigError`.
+    """
+    dt = check_in_range("simulation.dt_s", dt, *DT_RANGE_S)
+    n_exact = scenario.duration_s / dt
+    if n_exact > MAX_STEPS:
+        raise ConfigError(
+            "simulation.dt_s",
+            dt,
+            f"a {scenario.duration_s:g} s run at this step has {n_exact:.3g} steps; at most {MAX_STEPS} are allowed "
+            "(use a larger dt or a shorter scenario)",
+        )
+    n = round(n_exact)
+    if n < 1:
+        raise ConfigError("simulation.dt_s", dt, f"must be <= the scenario's duration {scenario.duration_s:g} s")
+    steps = [round(t / dt) for t, _ in scenario.setpoints]
+    for i in range(1, len(steps)):
+        if steps[i] <= steps[i - 1] or steps[i] >= n:
+            raise ConfigError(
+                f"scenario.setpoint[{i}].t_s",
+                scenario.setpoints[i][0],
+                f"set-points must be at least one step (dt = {dt:g} s) apart and before the end",
+            )
+    if control_period_s is not None:
+        tc = check_finite_positive("controller.control_period_s", control_period_s)
+        m_ratio = tc / dt
+        m = round(m_ratio)
+        if m < 1 or abs(m_ratio - m) > 1e-9 * max(1.0, m_ratio):
+            raise ConfigError("controller.control_period_s", tc, f"must be a positive multiple of dt = {dt:g} s")
+        if m > n:
+            raise ConfigError(
+                "controller.control_period_s", tc, f"must be <= the scenario's duration {scenario.duration_s:g} s"
+            )
+    return n
 
 
 def spawn_generators(seed: int, n: int = 2) -> list[np.random.Generator]:
@@ -147,17 +194,14 @@ def simulate(
     ship = ship if ship is not None else ShipModel()
     rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
     disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
-    dt = check_finite_positive("simulation.dt_s", dt)
     if integrator not in _INTEGRATORS:
         raise ConfigError("simulation.integrator", integrator, f"must be one of {list(_INTEGRATORS)}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ConfigError("seed", seed, "must be a non-negative integer")
-    tc = check_finite_positive("simulation.control_period_s", controller.context.control_period_s)
-    m_ratio = tc / dt
-    m = round(m_ratio)
-    if m < 1 or abs(m_ratio - m) > 1e-9 * max(1.0, m_ratio):
-        raise ConfigError("simulation.control_period_s", tc, f"must be a positive multiple of dt = {dt:g}")
-    n = round(scenario.duration_s / dt)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise ConfigError("seed", seed, "must be an integer in [0, 2**63 - 1]")
+    tc = controller.context.control_period_s
+    n = check_run_size(scenario, dt, tc)
+    dt = float(dt)
+    m = round(tc / dt)
 
     rng_noise, rng_ctrl = spawn_generators(int(seed), 2)
     w = disturbance.sample(rng_noise, n, dt)

@@ -8,6 +8,7 @@ run resumes from the last finished episode with ``resume=True``.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -21,6 +22,7 @@ from .control.registry import make_controller
 from .control.saved import load_controller, read_meta, save_controller
 from .disturbance import DISTURBANCE_PRESETS, WhiteNoise
 from .errors import ConfigError
+from .io import json_clean
 from .metrics import leg_metrics
 from .scenarios import Scenario
 from .ship.model import ShipModel
@@ -59,10 +61,19 @@ def train_controller(
     ctrl: Controller
     if resume and out.exists():
         meta, _ = read_meta(out)
-        history = list(meta.get("history", []))
-        ctrl = load_controller(out)
-        if history and history[-1].get("seed") != seed:
-            raise ConfigError("seed", seed, f"must equal the seed of the run being resumed ({history[-1].get('seed')})")
+        history = list(meta["history"])
+        ctrl = load_controller(out, ship=ship, rudder=rudder)
+        fresh = make_controller(spec, ship=ship, rudder=rudder)
+        if json.loads(json.dumps(json_clean(fresh.config(), True))) != meta["config"]:
+            raise ConfigError(
+                "--controller",
+                spec,
+                f"differs from the controller being resumed in {out} ({meta['config'].get('name')!r}); "
+                "resume with the same controller, or train into a new file",
+            )
+        last = history[-1] if history and isinstance(history[-1], dict) else {}
+        if history and last.get("seed") != seed:
+            raise ConfigError("--seed", seed, f"must equal the seed of the run being resumed ({last.get('seed')})")
     else:
         ctrl = make_controller(spec, ship=ship, rudder=rudder)
         if not hasattr(ctrl, "reset_on_simulate"):

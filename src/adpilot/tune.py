@@ -15,9 +15,12 @@ worst case over seeds of the chosen objective:
     Fit to target metrics: Σ ((m − m*)/m*)² over the given Table 2 metrics of the first leg (this is
     how ``pid-paper`` was obtained from the paper's PID column).
 
-Constraints (overshoot ≤ ``max_overshoot_pct`` on every leg and seed; total rudder travel ≤
-``max_rudder_travel_deg``) are enforced with a penalty that makes any violating candidate worse than
-any feasible one. The search is deterministic given ``seed``.
+Constraints (every leg settles, with overshoot ≤ ``max_overshoot_pct``, on every seed; total rudder
+travel ≤ ``max_rudder_travel_deg``) are enforced with a penalty that makes any violating candidate
+worse than any feasible one. The rudder travel is measured on a noise-free run of the manoeuvre, so
+that the budget is spent on the turn, not on answering the disturbance (with noise the shipped
+``pid-tuned`` moves its rudder 385–430° even on a 10° turn). The search is deterministic given
+``seed``; every option is validated before it starts.
 """
 
 from __future__ import annotations
@@ -34,11 +37,11 @@ from .actuator import RudderLimits
 from .control.base import ControlContext
 from .control.pid import PIDConfig, PIDController
 from .disturbance import DISTURBANCE_PRESETS, WhiteNoise
-from .errors import ConfigError
+from .errors import ConfigError, check_in_range, check_int, check_nonnegative
 from .metrics import leg_metrics
 from .scenarios import Scenario
 from .ship.model import ShipModel
-from .simulate import simulate
+from .simulate import check_run_size, simulate
 
 __all__ = ["OBJECTIVES", "TuneResult", "evaluate_pid", "tune_pid"]
 
@@ -93,6 +96,7 @@ def _cost(
     max_rudder_travel_deg: float,
     weights: dict[str, float],
     targets: dict[str, float],
+    travel_deg: float = math.inf,
 ) -> tuple[float, bool]:
     worst = -math.inf
     violation = 0.0
@@ -122,8 +126,10 @@ def _cost(
         worst = max(worst, c)
         for leg in legs:
             violation += max(0.0, leg["overshoot_cmd_pct"] - max_overshoot_pct)
-        travel = sum(leg["rudder_travel_deg"] for leg in legs)
-        violation += max(0.0, travel - max_rudder_travel_deg) / max(max_rudder_travel_deg, 1.0)
+            if objective != "targets" and not math.isfinite(leg["settling_time_s"]):
+                violation += 1.0  # a leg that never settles meets no constraint
+    if math.isfinite(max_rudder_travel_deg):
+        violation += max(0.0, travel_deg - max_rudder_travel_deg) / max(max_rudder_travel_deg, 1.0)
     if not math.isfinite(worst):
         return PENALTY * 10, False
     if violation > 0:
@@ -160,27 +166,40 @@ def tune_pid(
     quiet: bool = False,
 ) -> TuneResult:
     """Tune a PID (see module docstring). Returns the best gains, their cost and the history."""
+    # every option is checked here, before the optimiser starts (an error inside its map would be
+    # wrapped in SciPy's own RuntimeError)
     if objective not in OBJECTIVES:
         raise ConfigError("objective", objective, f"must be one of {list(OBJECTIVES)}")
     if objective == "targets" and not targets:
         raise ConfigError("targets", targets, "objective 'targets' needs target metrics")
+    for nm, pair in (("kp_bounds", kp_bounds), ("ki_bounds", ki_bounds), ("kd_bounds", kd_bounds)):
+        if len(pair) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in pair):
+            raise ConfigError(nm, list(pair), "must be two numbers LOW,HIGH")
     for nm, (lo, hi) in (("kp_bounds", kp_bounds), ("kd_bounds", kd_bounds)):
         if not (0 < lo < hi and math.isfinite(hi)):
-            raise ConfigError(nm, [lo, hi], "must satisfy 0 < low < high < inf")
+            raise ConfigError(nm, [lo, hi], "must satisfy 0 < LOW < HIGH < inf")
     if not (0 <= ki_bounds[0] <= ki_bounds[1] and math.isfinite(ki_bounds[1])):
-        raise ConfigError("ki_bounds", list(ki_bounds), "must satisfy 0 <= low <= high < inf")
+        raise ConfigError("ki_bounds", list(ki_bounds), "must satisfy 0 <= LOW <= HIGH < inf")
     if not (max_overshoot_pct >= 0):
-        raise ConfigError("max_overshoot_pct", max_overshoot_pct, "must be >= 0")
+        raise ConfigError("max_overshoot_pct", max_overshoot_pct, "must be >= 0 (inf for no limit)")
     if not (max_rudder_travel_deg > 0):
-        raise ConfigError("max_rudder_travel_deg", max_rudder_travel_deg, "must be > 0")
+        raise ConfigError("max_rudder_travel_deg", max_rudder_travel_deg, "must be > 0 (inf for no limit)")
+    check_int("n_seeds", n_seeds, 1, 100)
+    check_in_range("settling_band", settling_band, 0.0, 1.0, lo_open=True, hi_open=True)
+    weights = dict(weights) if weights else {"iae": 1.0, "effort": 0.0}
+    for k, v in weights.items():
+        check_nonnegative(f"weights.{k}", v)
+    check_run_size(scenario, dt, control_period_s)
     disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
-    weights = weights or {"iae": 1.0, "effort": 0.0}
     targets = targets or {}
     seeds = list(range(n_seeds))
     base = dict(derivative_on=derivative_on, filter_coefficient=filter_coefficient, anti_windup=anti_windup, name=name)
 
     def make(v: np.ndarray) -> PIDConfig:
         return PIDConfig(kp=float(10 ** v[0]), ki=float(v[1]), kd=float(10 ** v[2]), **base)
+
+    make(np.array([math.log10(kp_bounds[0]), ki_bounds[0], math.log10(kd_bounds[0])]))  # validates the options
+    quiet_run = DISTURBANCE_PRESETS["none"]
 
     def cost_of(cfg: PIDConfig) -> tuple[float, bool, list]:
         runs = evaluate_pid(
@@ -194,7 +213,22 @@ def tune_pid(
             disturbance=disturbance,
             settling_band=settling_band,
         )
-        c, ok = _cost(runs, objective, scenario, max_overshoot_pct, max_rudder_travel_deg, weights, targets)
+        # the travel budget is measured on what the controller does to the manoeuvre: a noise-free run
+        travel = math.inf
+        if math.isfinite(max_rudder_travel_deg):
+            clean = evaluate_pid(
+                cfg,
+                scenario,
+                ship=ship,
+                rudder=rudder,
+                seeds=[0],
+                control_period_s=control_period_s,
+                dt=dt,
+                disturbance=quiet_run,
+                settling_band=settling_band,
+            )[0]
+            travel = sum(leg["rudder_travel_deg"] for leg in clean)
+        c, ok = _cost(runs, objective, scenario, max_overshoot_pct, max_rudder_travel_deg, weights, targets, travel)
         return c, ok, runs
 
     n_eval = 0

@@ -55,6 +55,9 @@ __all__ = [
 ]
 
 CRITIC_FORMS = ("paper", "td")
+#: Limits on the network sizes a configuration may ask for (documented in docs/files.md).
+MAX_HIDDEN_LAYERS = 4
+MAX_HIDDEN_UNITS = 256
 ACTOR_OBJECTIVES = ("half-q-squared", "q")
 
 
@@ -73,7 +76,8 @@ class Schedule:
     def __post_init__(self) -> None:
         check_nonnegative("schedule.initial", self.initial)
         check_nonnegative("schedule.final", self.final)
-        if not (isinstance(self.time_constant, (int, float)) and self.time_constant > 0):
+        tc = self.time_constant
+        if isinstance(tc, bool) or not (isinstance(tc, (int, float)) and tc > 0):
             raise ConfigError("schedule.time_constant", self.time_constant, "must be > 0 (inf for constant)")
 
     def at(self, t: float) -> float:
@@ -151,9 +155,15 @@ class ADHDPConfig:
             if (
                 not isinstance(v, tuple)
                 or not v
-                or any(isinstance(h, bool) or not isinstance(h, int) or h < 1 for h in v)
+                or len(v) > MAX_HIDDEN_LAYERS
+                or any(isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= MAX_HIDDEN_UNITS for h in v)
             ):
-                raise ConfigError(p + name, v, "must be a non-empty list of positive integers")
+                raise ConfigError(
+                    p + name,
+                    v,
+                    f"must be a list of 1 to {MAX_HIDDEN_LAYERS} layer sizes, "
+                    f"each an integer in [1, {MAX_HIDDEN_UNITS}]",
+                )
         check_finite_positive(p + "init_range", self.init_range)
         check_in_range(p + "alpha", self.alpha, 0.0, 1.0, lo_open=True)
         if self.critic_update not in CRITIC_FORMS:

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..config import config_from_mapping, config_to_dict
-from ..errors import ConfigError, check_finite_positive, check_nonnegative
+from ..errors import ConfigError, check_finite_positive, check_int, check_nonnegative
 from .adhdp import ADHDPAgent, ADHDPConfig
 from .base import ControlContext, Controller, Observation
 
@@ -54,7 +54,7 @@ class ADHDPHeadingConfig:
     warm_start_gains_limited : tuple of float
         The same for a limited rudder (those of ``pid-fast``).
     warm_start_samples : int
-        Number of random states the warm start is fitted on.
+        Number of random states the warm start is fitted on, in [8, 100000] (the first 8 anchor u(0) = 0).
     name : str
     """
 
@@ -81,6 +81,7 @@ class ADHDPHeadingConfig:
                 raise ConfigError(f"controller.{name}", gains, "must be [k_e, k_edot]")
             for i, v in enumerate(gains):
                 check_nonnegative(f"controller.{name}[{i}]", v)
+        check_int("controller.warm_start_samples", self.warm_start_samples, 8, 100_000)
 
     def to_dict(self) -> dict[str, Any]:
         """TOML/JSON-ready mapping."""

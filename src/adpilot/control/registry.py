@@ -47,7 +47,7 @@ from pathlib import Path
 from typing import Any
 
 from ..actuator import RudderLimits
-from ..errors import ConfigError, check_finite_positive
+from ..errors import ConfigError, check_in_range
 from ..ship.model import ShipModel
 from .base import ControlContext, Controller
 from .pid import PIDConfig, PIDController
@@ -96,14 +96,16 @@ def register_family(name: str, builder: Builder) -> None:
 
 
 def _build_pid(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
-    allowed = set(PIDConfig.__dataclass_fields__)
-    for k in params:
-        if k not in allowed:
-            raise ConfigError(f"controller.{k}", params[k], f"unknown key for a pid; allowed: {sorted(allowed)}")
-    return PIDController(PIDConfig(**params), ctx)
+    from ..config import config_from_mapping
+
+    return PIDController(config_from_mapping(PIDConfig, params, "controller"), ctx)
 
 
 register_family("pid", _build_pid)
+
+
+#: Allowed control periods [s] (documented in docs/files.md).
+CONTROL_PERIOD_RANGE_S = (1e-3, 60.0)
 
 
 def _context(ship: ShipModel, rudder: RudderLimits, period: float) -> ControlContext:
@@ -118,12 +120,13 @@ def controller_from_mapping(
         raise ConfigError("controller", data, "must be a table")
     params = dict(data)
     family = params.pop("type", None)
-    if family not in _FAMILIES:
+    if not isinstance(family, str) or family not in _FAMILIES:
         raise ConfigError("controller.type", family, f"must be one of {sorted(_FAMILIES)}")
     period = params.pop("control_period_s", None)
     if control_period_s is not None:
         period = control_period_s
-    period = check_finite_positive("controller.control_period_s", 0.01 if period is None else period)
+    lo, hi = CONTROL_PERIOD_RANGE_S
+    period = check_in_range("controller.control_period_s", 0.01 if period is None else period, lo, hi)
     return _FAMILIES[family](params, _context(ship, rudder, period), ship)
 
 
@@ -131,9 +134,7 @@ def load_controller_preset(path: str | Path) -> dict[str, Any]:
     """Read the ``[controller]`` table of a TOML preset file."""
     from ..io import load_toml
 
-    data = load_toml(path, "controller")
-    if "controller" not in data:
-        raise ConfigError("controller", str(path), "missing [controller] table")
+    data = load_toml(path, "controller", ("controller",))
     return data["controller"]
 
 
@@ -203,14 +204,22 @@ def _build_parallel(params: dict[str, Any], ctx: ControlContext, ship: ShipModel
     for k in params:
         if k not in allowed:
             raise ConfigError(f"controller.{k}", params[k], f"unknown key for a parallel; allowed: {sorted(allowed)}")
-    actor = dict(params.get("actor", {}))
-    adaptive = dict(params.get("adaptive", {}))
-    for sub in (actor, adaptive):
-        sub.pop("type", None)
+    subs = {}
+    for part, family in (("actor", "adhdp"), ("adaptive", "rbf")):
+        sub = params.get(part, {})
+        if not isinstance(sub, dict):
+            raise ConfigError(f"controller.{part}", sub, f"must be a table of {family} options")
+        sub = dict(sub)
+        if sub.pop("type", family) != family:
+            raise ConfigError(f"controller.{part}.type", params[part]["type"], f"must be {family!r} (or omitted)")
         sub.pop("control_period_s", None)
+        subs[part] = sub
+    for key, default in (("selection", "lesser"), ("name", "parallel")):
+        if not isinstance(params.get(key, default), str):
+            raise ConfigError(f"controller.{key}", params[key], "must be a string")
     return ParallelController(
-        _build_adhdp(actor, ctx, ship),
-        _build_rbf(adaptive, ctx, ship),
+        _build_adhdp(subs["actor"], ctx, ship),
+        _build_rbf(subs["adaptive"], ctx, ship),
         ctx,
         selection=params.get("selection", "lesser"),
         name=params.get("name", "parallel"),

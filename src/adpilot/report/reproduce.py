@@ -22,6 +22,7 @@ from .. import __version__
 from ..actuator import RUDDER_PRESETS
 from ..control.registry import make_controller
 from ..disturbance import DISTURBANCE_PRESETS
+from ..errors import ConfigError, RunAbortedError
 from ..io import atomic_write_bytes, atomic_write_text, json_clean, write_csv
 from ..metrics import LEG_METRIC_NAMES, leg_metrics
 from ..scenarios import SCENARIOS
@@ -29,7 +30,7 @@ from ..ship.model import ShipModel
 from ..simulate import simulate
 from .figures import Band, plot_bands
 
-__all__ = ["PAPER_TABLE2", "Job", "default_jobs", "reproduce"]
+__all__ = ["PAPER_TABLE2", "Job", "RunAbortedError", "default_jobs", "reproduce"]
 
 RUN_FORMAT_VERSION = 1
 
@@ -129,8 +130,21 @@ def _extra_mode(spec: str) -> tuple[str, str]:
         from ..control.saved import read_meta
 
         meta, _ = read_meta(spec)
-        limited = meta["rudder"].get("max_angle_rad") not in (None, float("inf"))
-        return ("realistic" if limited else "paper"), f"{Path(spec).stem} (saved)"
+        saved = meta["rudder"]
+        for mode, name in MODE_RUDDER.items():
+            preset = RUDDER_PRESETS[name]
+            if (saved.get("max_angle_rad"), saved.get("max_rate_radps"), saved.get("servo_time_constant_s")) == (
+                preset.max_angle_rad,
+                preset.max_rate_radps,
+                preset.servo_time_constant_s,
+            ):
+                return mode, f"{Path(spec).stem} (saved)"
+        raise ConfigError(
+            "--controller",
+            spec,
+            f"was trained for the rudder {saved.get('name')!r}; reproduce takes controllers trained for "
+            "'unlimited' (paper mode) or 'fast' (realistic mode) on the paper ship",
+        )
     if spec.endswith(".toml"):
         return "realistic", f"{Path(spec).stem} (preset)"
     return "realistic", spec
@@ -209,28 +223,84 @@ def _save_run(path: Path, result, legs: list[dict], key: str) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def _load_run(path: Path, key: str) -> dict | None:
-    """Load a cached run; None if missing, stale or invalid (it is then recomputed)."""
+def _load_run(path: Path, key: str, problems: list[str] | None = None) -> dict | None:
+    """Load a cached run; None if missing, stale or damaged (it is then recomputed).
+
+    A file that exists but cannot be read, or whose content is not what this version writes
+    (truncated, flipped bytes, metadata of the wrong type), is never trusted: its path and the
+    reason are appended to ``problems``.
+    """
     if not path.exists():
         return None
+
+    def bad(reason: str) -> None:
+        if problems is not None:
+            problems.append(f"{path}: {reason}")
+
     try:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
-            if meta.get("format_version") != RUN_FORMAT_VERSION or meta.get("key") != key:
+            if not isinstance(meta, dict):
+                bad("metadata is not a table")
                 return None
+            if meta.get("format_version") != RUN_FORMAT_VERSION or meta.get("key") != key:
+                return None  # stale: another version or another job; recomputed silently
             data = {k: np.array(z[k]) for k in ("t", "heading", "reference", "rudder", "rudder_cmd")}
-    except (OSError, ValueError, KeyError, json.JSONDecodeError):
+    except Exception as exc:  # BadZipFile, EOFError, zlib.error, OSError, KeyError, ValueError, ...
+        bad(f"unreadable ({type(exc).__name__})")
         return None
     n = data["t"].shape[0]
-    if any(v.shape != (n,) for v in data.values()):
+    if n < 2 or any(v.shape != (n,) or v.dtype != np.float64 or not np.all(np.isfinite(v)) for v in data.values()):
+        if n >= 2 and all(v.shape == (n,) for v in data.values()) and not np.all(np.isfinite(data["t"])):
+            bad("non-finite time axis")
+        else:
+            bad("arrays of the wrong shape or type")
         return None
-    for leg in meta["legs"]:
+    legs, events = meta.get("legs"), meta.get("events")
+    if not (isinstance(legs, list) and legs and all(isinstance(leg, dict) for leg in legs)):
+        bad("no per-leg metrics")
+        return None
+    if not (isinstance(events, list) and all(isinstance(e, str) for e in events)):
+        bad("events are not a list of strings")
+        return None
+    for leg in legs:
         for k in LEG_METRIC_NAMES:
-            if leg.get(k) is None:
+            v = leg.get(k)
+            if v is None:
                 leg[k] = math.nan
-    data["legs"] = meta["legs"]
-    data["events"] = meta["events"]
+            elif isinstance(v, bool) or not isinstance(v, (int, float)):
+                bad(f"metric {k} is not a number")
+                return None
+    data["legs"] = legs
+    data["events"] = events
     return data
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Pool-worker initialiser: exit as soon as the parent process is gone (never an orphan)."""
+    import os
+    import threading
+
+    def watch() -> None:
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            time.sleep(0.5)
+
+    threading.Thread(target=watch, name="adpilot-parent-watch", daemon=True).start()
+
+
+def _clean_tmp_tree(root: Path) -> int:
+    """Remove temporaries that killed writers left anywhere below ``root``; return how many."""
+    from ..io import clean_stale_tmp
+
+    if not root.is_dir():
+        return 0
+    n = len(clean_stale_tmp(root))
+    for d in root.rglob("*"):
+        if d.is_dir():
+            n += len(clean_stale_tmp(d))
+    return n
 
 
 def _progress(msg: str, stream=None) -> None:
@@ -250,14 +320,20 @@ def run_jobs(
     t0 = time.monotonic()
     todo = []
     n_cached = 0
+    problems: list[str] = []
+    stale = _clean_tmp_tree(out / "runs")
     for job in jobs:
         for seed in seeds:
             path = _run_path(out, job, seed)
-            if _load_run(path, _run_key(job, seed)) is None:
+            if _load_run(path, _run_key(job, seed), problems) is None:
                 todo.append((job, seed, str(path)))
             else:
                 n_cached += 1
     if not quiet:
+        if stale:
+            _progress(f"removed {stale} temporary file(s) left by an interrupted run")
+        if problems:
+            _progress(f"{len(problems)} damaged run file(s) will be recomputed, e.g. {problems[0]}")
         _progress(f"{total} runs: {n_cached} cached, {len(todo)} to simulate ({workers} worker(s))")
     done = 0
 
@@ -274,13 +350,25 @@ def run_jobs(
 
     if workers > 1 and len(todo) > 1:
         import multiprocessing as mp
+        import os
         from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures.process import BrokenProcessPool
 
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as ex:
+        with ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=mp.get_context("spawn"),
+            initializer=_watch_parent,
+            initargs=(os.getpid(),),
+        ) as ex:
             futs = {ex.submit(_worker, item): item for item in todo}
-            for f in as_completed(futs):
-                f.result()
-                report(futs[f][0], futs[f][1])
+            try:
+                for f in as_completed(futs):
+                    f.result()
+                    report(futs[f][0], futs[f][1])
+            except BrokenProcessPool:
+                raise RunAbortedError(
+                    "a worker process died (killed or out of memory); finished runs are kept: run again to resume"
+                ) from None
     else:
         for item in todo:
             _worker(item)
@@ -289,8 +377,10 @@ def run_jobs(
     for job in jobs:
         lst = []
         for seed in seeds:
-            data = _load_run(_run_path(out, job, seed), _run_key(job, seed))
-            assert data is not None
+            path = _run_path(out, job, seed)
+            data = _load_run(path, _run_key(job, seed), problems)
+            if data is None:
+                raise RunAbortedError(f"run file {path} could not be read back after it was written; run again")
             lst.append(data)
         runs[(job.mode, job.scenario, job.label)] = lst
     return runs
@@ -670,7 +760,8 @@ def reproduce(
     seed_list = list(range(n))
     t0 = time.monotonic()
     for spec in extra_controllers:  # fail here, with a clear message, not in a worker
-        make_controller(spec, ship=ShipModel(), rudder=RUDDER_PRESETS["fast"])
+        mode, _ = _extra_mode(spec)
+        make_controller(spec, ship=ShipModel(), rudder=RUDDER_PRESETS[MODE_RUDDER[mode]])
     jobs = jobs if jobs is not None else default_jobs(tuple(extra_controllers))
     runs = run_jobs(jobs, seed_list, out, quiet=quiet, workers=workers)
     bounds = compute_bounds(out, MODE_SCENARIOS["realistic"], MODE_RUDDER["realistic"], quiet=quiet)

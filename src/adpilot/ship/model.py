@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import ConfigError
 from .clarke import clarke_derivatives, state_space_closed_form
 from .particulars import PAPER_SHIP, ShipParticulars
 
@@ -140,8 +141,18 @@ class ShipModel:
 
     @property
     def rudder_sign(self) -> float:
-        """sign(K): +1 if a positive rudder turns to positive heading, -1 otherwise."""
-        return 1.0 if self.nomoto.K > 0 else -1.0
+        """+1 if a positive rudder turns the ship toward positive heading, −1 otherwise.
+
+        Taken from the rudder's *direct* effect on the yaw rate, b₂ = B[1] (the initial slope of
+        r, hence the initial curvature of ψ, after a rudder step), not from the Nomoto gain K,
+        whose sign flips with T1 on a directionally unstable hull.
+        """
+        b2 = float(self.B[1])
+        if b2 == 0.0 or not math.isfinite(b2):
+            raise ConfigError(
+                "ship", self.particulars.to_dict(), f"the rudder has no effect on the yaw rate (b2 = {b2})"
+            )
+        return 1.0 if b2 > 0 else -1.0
 
     @property
     def steady_yaw_rate_per_deg(self) -> float:
@@ -173,6 +184,6 @@ class ShipModel:
             "rudder_sign": self.rudder_sign,
             "sign_convention": "paper: positive rudder turns to "
             + ("positive" if self.rudder_sign > 0 else "negative")
-            + " heading",
+            + " heading (from b2, the rudder's direct effect on the yaw rate)",
             "particulars": self.particulars.to_dict(),
         }

@@ -10,9 +10,45 @@ from dataclasses import MISSING, asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, check_finite_positive, check_in_range
+from ..errors import ConfigError, check_in_range
 
-__all__ = ["PAPER_SHIP", "ShipParticulars", "load_particulars", "particulars_from_mapping"]
+__all__ = [
+    "DISPLACEMENT_CONSISTENCY",
+    "PAPER_SHIP",
+    "PLAUSIBLE_RANGES",
+    "ShipParticulars",
+    "load_particulars",
+    "particulars_from_mapping",
+]
+
+
+#: Plausibility range of each particular (SI). Outside them the Clarke (1983) regressions, fitted
+#: to merchant hulls, mean nothing, and numbers such as 1e300 or a subnormal length would overflow.
+#: An unstable hull inside them is allowed (and reported); see docs/files.md.
+PLAUSIBLE_RANGES: dict[str, tuple[float, float]] = {
+    "length_m": (1.0, 500.0),
+    "beam_m": (0.1, 100.0),
+    "draught_m": (0.02, 40.0),
+    "block_coefficient": (0.3, 1.0),
+    "displacement_m3": (1e-3, 2e6),
+    "speed_mps": (0.1, 30.0),
+    "rudder_area_m2": (1e-4, 500.0),
+    "water_density_kgpm3": (950.0, 1100.0),
+    "xg_m": (-125.0, 125.0),
+    "radius_of_gyration_m": (0.05, 250.0),
+}
+
+#: Dimensionless ratios that must hold: (field, low, high, divided by, what).
+_RATIOS = (
+    ("beam_m", 0.05, 0.5, "L", "B/L"),
+    ("draught_m", 0.05, 0.95, "beam_m", "T/B"),
+    ("rudder_area_m2", 0.002, 0.1, "L·T", "A_δ/(L·T)"),
+    ("xg_m", -0.25, 0.25, "L", "x_G/L"),
+    ("radius_of_gyration_m", 0.1, 0.5, "L", "r_g/L"),
+)
+
+#: ∇ / (Cb·L·B·T) must lie in this range (Table 1: 30 000 / 32 985 = 0.91).
+DISPLACEMENT_CONSISTENCY = (0.75, 1.25)
 
 
 @dataclass(frozen=True)
@@ -24,13 +60,13 @@ class ShipParticulars:
     length_m : float
         Length between perpendiculars L [m].
     beam_m : float
-        Beam B [m]; must be smaller than L.
+        Beam B [m]; B/L in [0.05, 0.5].
     draught_m : float
-        Draught T [m]; must be smaller than B.
+        Draught T [m]; T/B in [0.05, 0.95].
     block_coefficient : float
-        Block coefficient Cb, in (0.3, 1.0].
+        Block coefficient Cb, in [0.3, 1.0].
     displacement_m3 : float
-        Displacement volume ∇ [m³] (Table 1's "m").
+        Displacement volume ∇ [m³] (Table 1's "m"); ∇/(Cb·L·B·T) in [0.75, 1.25].
     speed_mps : float
         Service speed V [m/s].
     rudder_area_m2 : float
@@ -56,30 +92,33 @@ class ShipParticulars:
 
     def __post_init__(self) -> None:
         p = "ship."
-        for name in (
-            "length_m",
-            "beam_m",
-            "draught_m",
-            "displacement_m3",
-            "speed_mps",
-            "rudder_area_m2",
-            "water_density_kgpm3",
-        ):
-            object.__setattr__(self, name, check_finite_positive(p + name, getattr(self, name)))
-        cb = check_in_range(p + "block_coefficient", self.block_coefficient, 0.3, 1.0, lo_open=True)
-        object.__setattr__(self, "block_coefficient", cb)
-        if self.beam_m >= self.length_m:
-            raise ConfigError(p + "beam_m", self.beam_m, f"must be < length_m = {self.length_m:g}")
-        if self.draught_m >= self.beam_m:
-            raise ConfigError(p + "draught_m", self.draught_m, f"must be < beam_m = {self.beam_m:g}")
-        half = self.length_m / 2.0
-        xg = check_in_range(p + "xg_m", self.xg_m, -half, half, lo_open=True, hi_open=True)
-        object.__setattr__(self, "xg_m", xg)
-        if self.radius_of_gyration_m is not None:
-            rg = check_finite_positive(p + "radius_of_gyration_m", self.radius_of_gyration_m)
-            if rg >= self.length_m:
-                raise ConfigError(p + "radius_of_gyration_m", rg, f"must be < length_m = {self.length_m:g}")
-            object.__setattr__(self, "radius_of_gyration_m", rg)
+        for name in PLAUSIBLE_RANGES:
+            v = getattr(self, name)
+            if name == "radius_of_gyration_m" and v is None:
+                continue
+            lo, hi = PLAUSIBLE_RANGES[name]
+            object.__setattr__(self, name, check_in_range(p + name, v, lo, hi))
+        L = self.length_m
+        refs = {"L": L, "beam_m": self.beam_m, "L·T": L * self.draught_m}
+        for name, lo, hi, ref, what in _RATIOS:
+            if getattr(self, name) is None:
+                continue
+            ratio = getattr(self, name) / refs[ref]
+            if not lo <= ratio <= hi:
+                raise ConfigError(
+                    p + name,
+                    getattr(self, name),
+                    f"{what} = {ratio:.4g} is implausible; allowed [{lo:g}, {hi:g}]",
+                )
+        nominal = self.block_coefficient * L * self.beam_m * self.draught_m
+        ratio = self.displacement_m3 / nominal
+        lo, hi = DISPLACEMENT_CONSISTENCY
+        if not lo <= ratio <= hi:
+            raise ConfigError(
+                p + "displacement_m3",
+                self.displacement_m3,
+                f"contradicts Cb·L·B·T = {nominal:.6g} m³ (ratio {ratio:.3g}; allowed [{lo:g}, {hi:g}])",
+            )
 
     @property
     def radius_of_gyration(self) -> float:
