@@ -444,14 +444,35 @@ def test_saved_controller_for_another_rudder_or_ship(saved_bytes, tmp_path, caps
     ship = tmp_path / "s.toml"
     ship.write_text(_toml_table("ship", {**GOOD_SHIP, "speed_mps": 4.5}))
     err = check_refused(
-        ["simulate", "--controller", str(f), "--scenario", "turn-90", "--rudder", "unlimited"]
-        + ["--particulars", str(ship), "--out", str(tmp_path / "o")],
+        [
+            "simulate",
+            "--controller",
+            str(f),
+            "--scenario",
+            "turn-90",
+            "--rudder",
+            "unlimited",
+            "--particulars",
+            str(ship),
+            "--out",
+            str(tmp_path / "o"),
+        ],
         capsys,
     )
     assert "speed_mps = 4.5" in err and "speed_mps = 9;" in err
     err = check_refused(
-        ["train", "--controller", "adhdp", "--scenario", "turn-90", "--rudder", "unlimited", "--resume"]
-        + ["--out", str(f)],
+        [
+            "train",
+            "--controller",
+            "adhdp",
+            "--scenario",
+            "turn-90",
+            "--rudder",
+            "unlimited",
+            "--resume",
+            "--out",
+            str(f),
+        ],
         capsys,
     )
     assert "--controller" in err
