@@ -132,10 +132,13 @@ def cmd_ship(args: argparse.Namespace) -> int:
         f"straight-line stability criterion C' = {model.stability_criterion:.4g}: "
         + ("stable" if model.stable else "UNSTABLE hull (reported, not refused)")
     )
-    print(
-        f"steady yaw rate: {model.steady_yaw_rate_per_deg:.5g} (deg/s) per deg of rudder; "
-        f"linear turning radius at 35°: {model.turning_radius_m(math.radians(35)):.4g} m"
-    )
+    if model.stable:
+        print(
+            f"steady yaw rate: {model.steady_yaw_rate_per_deg:.5g} (deg/s) per deg of rudder; "
+            f"linear turning radius at 35°: {model.turning_radius_m(math.radians(35)):.4g} m"
+        )
+    else:
+        print("no steady turn: the hull is directionally unstable (T1 < 0), K is the gain of an unstable pole")
     print(f"sign convention: {s['sign_convention']}")
     return 0
 

@@ -1,0 +1,137 @@
+"""Nothing already computed is lost: damaged run files, killed processes, file modes, bound tails."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import stat
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from adpilot.io import atomic_write_text, clean_stale_tmp
+
+
+def test_atomic_write_respects_the_umask(tmp_path):
+    old = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "a.txt", "x")
+        assert stat.S_IMODE((tmp_path / "a.txt").stat().st_mode) == 0o644
+        os.umask(0o077)
+        atomic_write_text(tmp_path / "b.txt", "x")
+        assert stat.S_IMODE((tmp_path / "b.txt").stat().st_mode) == 0o600
+    finally:
+        os.umask(old)
+
+
+def _dead_pid() -> int:
+    p = subprocess.Popen([sys.executable, "-c", "pass"])
+    p.wait()
+    return p.pid
+
+
+def test_temporaries_of_killed_writers_are_removed(tmp_path):
+    dead = tmp_path / f".a.txt.{_dead_pid()}.abc123.tmp"
+    alive = tmp_path / f".a.txt.{os.getppid()}.def456.tmp"
+    other = tmp_path / "notes.tmp"
+    for p in (dead, alive, other):
+        p.write_text("half")
+    atomic_write_text(tmp_path / "a.txt", "whole")
+    assert not dead.exists() and alive.exists() and other.exists()
+    assert (tmp_path / "a.txt").read_text() == "whole"
+    assert clean_stale_tmp(tmp_path) == []
+
+
+def test_damaged_run_files_are_recomputed_not_trusted(tmp_path, capsys):
+    from adpilot.report.reproduce import Job, _run_path, run_jobs
+
+    jobs = [Job("paper", "turn-90", "pid-paper", "pid-paper", "unlimited", key="k")]
+    first = run_jobs(jobs, [0, 1, 2], tmp_path)
+    capsys.readouterr()
+    paths = [_run_path(tmp_path, jobs[0], s) for s in (0, 1, 2)]
+    paths[0].write_bytes(paths[0].read_bytes()[:100])  # truncated
+    raw = bytearray(paths[1].read_bytes())
+    raw[len(raw) // 2] ^= 0xFF  # a flipped byte in the compressed data
+    paths[1].write_bytes(bytes(raw))
+    (paths[2].parent / f".{paths[2].name}.{_dead_pid()}.x.tmp").write_bytes(b"half")  # a killed writer's
+    again = run_jobs(jobs, [0, 1, 2], tmp_path)
+    err = capsys.readouterr().err
+    assert "damaged run file(s) will be recomputed" in err
+    assert "removed 1 temporary file" in err
+    for a, b in zip(first[("paper", "turn-90", "pid-paper")], again[("paper", "turn-90", "pid-paper")]):
+        np.testing.assert_array_equal(a["heading"], b["heading"])
+        assert a["legs"][0]["settling_time_s"] == b["legs"][0]["settling_time_s"]
+    # and a third pass finds everything cached
+    run_jobs(jobs, [0, 1, 2], tmp_path)
+    assert "3 cached, 0 to simulate" in capsys.readouterr().err
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(d.name))
+    return out
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return True
+    return state in ("Z", "X")
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
+def test_killing_reproduce_leaves_no_orphaned_workers(tmp_path):
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "adpilot.cli", "reproduce", "--out", str(tmp_path / "r"), "--jobs", "2", "--quiet"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        workers: list[int] = []
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            workers = [c for c in _children(proc.pid) if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+            if len(workers) >= 2 and any((tmp_path / "r" / "runs").rglob("*.npz")):
+                break
+            time.sleep(0.2)
+        assert len(workers) >= 2, "the pool did not start"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline and not all(_gone(w) for w in workers):
+            time.sleep(0.2)
+        assert all(_gone(w) for w in workers), "pool workers outlived their parent"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    # what was finished before the kill is kept and is reused by the next run
+    assert any((tmp_path / "r" / "runs").rglob("*.npz"))
+
+
+def test_settle_bound_does_not_depend_on_the_tail_on_a_slow_ship():
+    from adpilot.bound import _problem, min_time_settle_in_band
+    from adpilot.ship import PAPER_SHIP, ShipModel
+
+    ship = ShipModel(replace(PAPER_SHIP, speed_mps=4.5))
+    args = (ship.A, ship.B, 0.0, math.pi / 2, math.radians(35.0), math.radians(7.0))
+    auto = min_time_settle_in_band(*args)
+    assert auto.tail_converged and auto.tail_s >= 120.0
+    assert auto.time_s == pytest.approx(113.3, abs=0.5)  # a 60 s tail gave 146.9 s
+    # a tail four times longer cannot do a grid step better (an independent LP at T − h)
+    p = _problem(*args, 0.25)
+    assert not p.feasible(auto.time_s - 0.25, "settle-in-band", 0.02, 4 * auto.tail_s)[0]
+    assert p.feasible(auto.time_s + 0.01, "settle-in-band", 0.02, 4 * auto.tail_s)[0]
