@@ -10,7 +10,6 @@ import pytest
 
 from adpilot.actuator import rudder_preset
 from adpilot.control import make_controller
-from adpilot.integrate import zoh_discretise
 from adpilot.metrics import leg_metrics
 from adpilot.scenarios import SCENARIOS
 from adpilot.ship import PAPER_SHIP, ShipModel
@@ -26,8 +25,13 @@ def ship_with(xg: float) -> ShipModel:
 
 def initial_heading_response(ship: ShipModel, delta: float, t: float = 5.0) -> float:
     """Heading after ``t`` s of a constant rudder ``delta`` from rest (independent of the simulator)."""
-    Phi, G = zoh_discretise(ship.A, ship.B, t)
-    return float((G * delta)[2])
+    from scipy.linalg import expm
+
+    M = np.zeros((4, 4))
+    M[:3, :3] = ship.A
+    M[:3, 3] = ship.B
+    x = expm(M * t)[:3, 3] * delta  # exact response to a held rudder, from rest
+    return float(x[2])
 
 
 def test_the_hulls_are_what_they_claim():

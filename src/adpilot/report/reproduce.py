@@ -296,11 +296,7 @@ def _clean_tmp_tree(root: Path) -> int:
 
     if not root.is_dir():
         return 0
-    n = len(clean_stale_tmp(root))
-    for d in root.rglob("*"):
-        if d.is_dir():
-            n += len(clean_stale_tmp(d))
-    return n
+    return sum(len(clean_stale_tmp(d)) for d in (root, *root.rglob("*")) if d.is_dir())
 
 
 def _progress(msg: str, stream=None) -> None:
@@ -386,7 +382,7 @@ def run_jobs(
     return runs
 
 
-BOUND_FORMAT_VERSION = 1
+BOUND_FORMAT_VERSION = 2  # 2: the settle bound with an automatic tail
 
 
 def compute_bounds(out: Path, scenarios: tuple[str, ...], rudder: str, quiet: bool = False) -> dict[str, list[dict]]:
@@ -413,10 +409,21 @@ def compute_bounds(out: Path, scenarios: tuple[str, ...], rudder: str, quiet: bo
     if path.exists():
         try:
             cached = json.loads(path.read_text())
-            if cached.get("key") == key:
+            ok = isinstance(cached, dict) and cached.get("key") == key and isinstance(cached.get("bounds"), dict)
+            if (
+                ok
+                and all(
+                    isinstance(legs, list) and all(isinstance(leg, dict) and "settle_in_band_s" in leg for leg in legs)
+                    for legs in cached["bounds"].values()
+                )
+                and set(cached["bounds"]) == set(scenarios)
+            ):
                 return cached["bounds"]
+            if not quiet and not (isinstance(cached, dict) and cached.get("key") != key):
+                _progress(f"{path} is damaged; the bounds are recomputed")
         except (OSError, ValueError):
-            pass
+            if not quiet:
+                _progress(f"{path} is damaged; the bounds are recomputed")
     memo: dict[tuple[float, float], dict] = {}
     bounds: dict[str, list[dict]] = {}
     for sc in scenarios:
@@ -434,6 +441,7 @@ def compute_bounds(out: Path, scenarios: tuple[str, ...], rudder: str, quiet: bo
                     "first_reach_s": r["first-reach"].time_s,
                     "reach_and_stop_s": r["reach-and-stop"].time_s,
                     "settle_in_band_s": sib.time_s,
+                    "settle_tail_s": sib.tail_s,
                     "t_s": sib.t.tolist(),
                     "heading_deg": np.degrees(sib.states[:, 2] - prev).tolist(),
                 }
