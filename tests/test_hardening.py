@@ -24,20 +24,9 @@ from adpilot.actuator import rudder_preset
 from adpilot.cli import main
 from adpilot.control import make_controller
 from adpilot.control.saved import save_controller
-from adpilot.ship import ShipModel
+from adpilot.ship import PAPER_SHIP, ShipModel
 
-GOOD_SHIP = dict(
-    length_m=180.0,
-    beam_m=27.8,
-    draught_m=10.3,
-    block_coefficient=0.64,
-    displacement_m3=30000.0,
-    speed_mps=9.0,
-    rudder_area_m2=38.0,
-    water_density_kgpm3=1025.0,
-    xg_m=0.0,
-    radius_of_gyration_m=45.0,
-)
+GOOD_SHIP = {**PAPER_SHIP.to_dict(), "radius_of_gyration_m": 45.0}  # every field, the optional ones too
 BAD_NUMBERS = ["0.0", "-1.0", "nan", "inf", "-inf", "1e300", "5e-324", '"big"', "true", "[1.0, 2.0]", "{ a = 1 }"]
 VALID_ANYWAY = {("xg_m", "0.0"), ("xg_m", "-1.0"), ("xg_m", "5e-324")}
 RESULT_FILES = ("metrics.json", "controller.toml", "summary.json", "table2.csv", "tune.json")
