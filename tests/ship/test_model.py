@@ -77,7 +77,7 @@ ships = st.builds(
         xg_m=xg * L,
         radius_of_gyration_m=rg * L,
     ),
-    L=st.floats(5.0, 300.0),
+    L=st.floats(5.0, 250.0),  # with B/L ≤ 0.25 and T/B ≤ 0.6: T ≤ 37.5 m, inside the plausible range
     bl=st.floats(0.08, 0.25),
     tb=st.floats(0.2, 0.6),
     cb=st.floats(0.35, 1.0),
