@@ -73,7 +73,7 @@ def test_optimal_trajectory_reaches_the_target_in_our_simulator(kind):
     fast = RudderLimits.from_deg(35.0, 7.0, name="fast")
     f = min_time_first_reach if kind == "first" else min_time_reach_and_stop
     res = f(SHIP.A, SHIP.B, 0.0, R90, fast.max_angle_rad, fast.max_rate_radps)
-    ctrl = PlaybackController(res.rudder, ControlContext(control_period_s=res.h))
+    ctrl = PlaybackController(res.rudder, ControlContext(control_period_s=res.h, max_rudder_rad=fast.max_angle_rad))
     sc = Scenario("bound", ((0.0, R90),), res.time_s + 5 * res.h)
     sim = simulate(ctrl, sc, rudder=fast, disturbance=DISTURBANCE_PRESETS["none"], dt=res.h)
     n = res.rudder.size

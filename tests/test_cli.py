@@ -203,7 +203,7 @@ def test_simulate_explicit_limits_servo_and_control_period(tmp_path):
     cfg = tomllib.loads((out / "config.toml").read_text())
     assert cfg["rudder"]["max_angle_deg"] == pytest.approx(20.0)
     assert cfg["rudder"]["servo_time_constant_s"] == 2.0
-    assert cfg["simulation"]["control_period_s"] == 0.1
+    assert cfg["controller"]["control_period_s"] == 0.1
     with open(out / "trace.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert max(abs(float(r["rudder_deg"])) for r in rows) <= 20.0 + 1e-9

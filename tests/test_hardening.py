@@ -296,6 +296,7 @@ def saved_bytes(tmp_path_factory) -> bytes:
     ship = ShipModel()
     rud = rudder_preset("unlimited")
     c = make_controller("parallel", ship=ship, rudder=rud)
+    c.reset(np.random.default_rng(0))
     save_controller(c, d / "c.npz", ship=ship, rudder=rud)
     return (d / "c.npz").read_bytes()
 

@@ -43,7 +43,7 @@ def test_result_is_immutable_and_complete():
             a[0] = 1.0
     with pytest.raises(AttributeError):
         r.seed = 4
-    assert r.seed == 3 and r.config["simulation"]["seed"] == 3
+    assert r.seed == 3 and r.config["seed"] == 3
     assert r.config["controller"]["name"] == "pid-paper"
     # utility is eq (28) on the recorded error and its rate
     e = r.error

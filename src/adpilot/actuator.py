@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .config import exact_degrees
 from .errors import ConfigError, check_nonnegative
 
 __all__ = ["RUDDER_PRESETS", "RudderLimits", "actuator_step", "rudder_preset"]
@@ -79,8 +80,8 @@ class RudderLimits:
         """Degrees at the edge, for configs and results."""
         return {
             "name": self.name,
-            "max_angle_deg": math.degrees(self.max_angle_rad),
-            "max_rate_degps": math.degrees(self.max_rate_radps),
+            "max_angle_deg": exact_degrees(self.max_angle_rad),
+            "max_rate_degps": exact_degrees(self.max_rate_radps),
             "servo_time_constant_s": self.servo_time_constant_s,
         }
 

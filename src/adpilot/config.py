@@ -9,7 +9,28 @@ from typing import Any, TypeVar
 
 from .errors import ConfigError
 
-__all__ = ["check_type", "config_from_mapping", "config_to_dict"]
+__all__ = ["check_type", "config_from_mapping", "config_to_dict", "exact_degrees"]
+
+
+def exact_degrees(rad: float) -> float:
+    """Degrees ``d`` with ``math.radians(d) == rad`` exactly (when one is within a few ulps of degrees(rad)).
+
+    Configs are written in degrees and read back through ``math.radians``; this keeps that round
+    trip bit-identical, so a run rebuilt from its ``config.toml`` is the same run.
+    """
+    import math
+
+    d = math.degrees(rad)
+    if not math.isfinite(d) or math.radians(d) == rad:
+        return d
+    lo = hi = d
+    for _ in range(8):
+        lo, hi = math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf)
+        for c in (lo, hi):
+            if math.radians(c) == rad:
+                return c
+    return d
+
 
 T = TypeVar("T")
 

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .config import exact_degrees
 from .errors import ConfigError, check_in_range
 
 __all__ = [
@@ -111,8 +112,8 @@ class Scenario:
         return {
             "name": self.name,
             "duration_s": self.duration_s,
-            "initial_heading_deg": math.degrees(self.initial_heading_rad),
-            "setpoint": [{"t_s": t, "heading_deg": math.degrees(h)} for t, h in self.setpoints],
+            "initial_heading_deg": exact_degrees(self.initial_heading_rad),
+            "setpoint": [{"t_s": t, "heading_deg": exact_degrees(h)} for t, h in self.setpoints],
         }
 
 

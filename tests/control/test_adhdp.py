@@ -8,6 +8,7 @@ from adpilot.control.adhdp import (
     ADHDPAgent,
     ADHDPConfig,
     Schedule,
+    UpdateOptions,
     actor_step,
     critic_paper_step,
     critic_td_step,
@@ -52,12 +53,12 @@ def test_td_step_reduces_td_error():
     x, u = np.array([0.5, -0.2]), np.array([0.3])
     q0, _ = critic_value(pc, x, u)
     target = q0 + 1.0
-    pc2, e0 = critic_td_step(pc, x, u, target, 0.05, 1, 0.0, 0.0, 0.0)
+    pc2, e0 = critic_td_step(pc, x, u, target, 0.05, UpdateOptions())
     q1, _ = critic_value(pc2, x, u)
     assert e0 == pytest.approx(-1.0)
     assert abs(q1 - target) < abs(q0 - target)
     # internal cycles with a threshold stop once the error is small
-    _, e3 = critic_td_step(pc, x, u, target, 0.2, 500, 1e-3, 0.0, 0.0)
+    _, e3 = critic_td_step(pc, x, u, target, 0.2, UpdateOptions(500, 1e-3))
     assert abs(e3) < 1e-3
 
 
@@ -65,7 +66,7 @@ def test_paper_step_moves_q_toward_the_backward_recursion():
     pc = _critic(1)
     x, u = np.array([0.5, -0.2]), np.array([0.3])
     q_prev, gamma, alpha = 2.0, 0.5, 0.95
-    pc2, _ = critic_paper_step(pc, x, u, q_prev, gamma, alpha, 0.2, 2000, 1e-6, 0.0, 0.0)
+    pc2, _ = critic_paper_step(pc, x, u, q_prev, gamma, alpha, 0.2, UpdateOptions(2000, 1e-6))
     # eq (7): αQ(t) → Q(t−1) − γ(t), i.e. Q(t) → (Q(t−1) − γ)/α
     assert critic_value(pc2, x, u)[0] == pytest.approx((q_prev - gamma) / alpha, abs=1e-4)
 
@@ -80,7 +81,7 @@ def test_actor_step_descends_q_and_half_q_squared_reverses_when_q_negative():
     def q_of(p):
         return critic_value(pc, x, mlp_forward(p, x, "bipolar")[0])[0]
 
-    pa2, _ = actor_step(pa, pc, x, "q", 0.05, 1, -np.inf, 0.0, 0.0)
+    pa2, _ = actor_step(pa, pc, x, "q", 0.05, UpdateOptions(1, -np.inf))
     assert q_of(pa2) < q_of(pa)
     # with Q < 0, the paper's ½Q² objective pushes Q up (toward 0), the opposite of argmin Q
     pc_neg = {**pc, "b1": pc["b1"] - 10.0}
@@ -89,7 +90,7 @@ def test_actor_step_descends_q_and_half_q_squared_reverses_when_q_negative():
         return critic_value(pc_neg, x, mlp_forward(p, x, "bipolar")[0])[0]
 
     assert qn(pa) < 0
-    pa3, _ = actor_step(pa, pc_neg, x, "half-q-squared", 0.05, 1, -np.inf, 0.0, 0.0)
+    pa3, _ = actor_step(pa, pc_neg, x, "half-q-squared", 0.05, UpdateOptions(1, -np.inf))
     assert qn(pa3) > qn(pa)
 
 
@@ -150,6 +151,8 @@ def test_divergence_detection_freezes_and_reports():
 
 def test_warm_start_fits_the_pd_law_with_the_right_sign():
     c = make_controller("adhdp")
+    assert math.isnan(c.warm_start_rms)  # no weights before reset(rng): the warm start runs once per reset
+    c.reset(np.random.default_rng(0))
     assert c.warm_start_rms < 0.1  # a saturated PD law (corners) fitted by a 6-unit network
     from adpilot.control.base import Observation
 

@@ -6,7 +6,15 @@ import pytest
 from adpilot.actuator import rudder_preset
 from adpilot.control import ControlContext, make_controller
 from adpilot.control.networks import rbf_features, rbf_grid_centres
-from adpilot.control.rbf_adaptive import RBFAdaptiveConfig, RBFAdaptiveController, lyapunov_P, rbf_adaptive_step
+from adpilot.control.rbf_adaptive import (
+    RBFAdaptiveConfig,
+    RBFAdaptiveController,
+    RBFDesign,
+    lyapunov_P,
+    rbf_adapt,
+    rbf_command,
+    rbf_input_features,
+)
 from adpilot.errors import ConfigError
 from adpilot.scenarios import SCENARIOS
 from adpilot.ship import ShipModel
@@ -43,15 +51,17 @@ def test_adaptation_law_makes_lyapunov_function_decrease():
     pb = P @ np.array([0.0, 1.0])
     centres = rbf_grid_centres([-1, -1], [1, 1], 3)
     width = 0.7
+    design = RBFDesign(k1, k2, g, phi, 0.0, pb[0], pb[1], centres, width, 1.0, 1.0, math.inf, False)
+    anti = design._replace(phi=-phi)
     w_star = np.random.default_rng(0).uniform(-1, 1, 9)
     W = np.zeros(9)
     e, ed = 0.8, -0.3
     dt = 1e-3
     V = []
     for _ in range(20000):
-        delta, W, _ = rbf_adaptive_step(
-            W, e, ed, k1, k2, pb, phi, g, centres, width, 1.0, 1.0, dt, math.inf, False, 0.0
-        )
+        h = rbf_input_features(design, e, ed)
+        delta, _ = rbf_command(design, W, h, e, ed)
+        W = rbf_adapt(design, W, h, e, ed, delta, dt)
         f = float(w_star @ rbf_features(np.array([e, ed]), centres, np.full(9, width)))
         psi_dd = f + g * delta
         E = np.array([e, ed])
@@ -67,9 +77,9 @@ def test_adaptation_law_makes_lyapunov_function_decrease():
     e, ed = 0.8, -0.3
     V2 = []
     for _ in range(5000):
-        delta, W, _ = rbf_adaptive_step(
-            W, e, ed, k1, k2, pb, -phi, g, centres, width, 1.0, 1.0, dt, math.inf, False, 0.0
-        )
+        h = rbf_input_features(anti, e, ed)
+        delta, _ = rbf_command(anti, W, h, e, ed)
+        W = rbf_adapt(anti, W, h, e, ed, delta, dt)
         f = float(w_star @ rbf_features(np.array([e, ed]), centres, np.full(9, width)))
         E = np.array([e, ed])
         wt = W - w_star
@@ -93,9 +103,15 @@ def test_adaptation_frozen_when_saturated():
     c = make_controller("rbf", rudder=fast)
     from adpilot.control.base import Observation
 
-    c.act(Observation(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0))  # |δ| ≫ 35°: saturated
+    big = Observation(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0)  # |δ| ≫ 35°: saturated
+    c.act(big)
+    assert not c.W.any()  # act never adapts
+    c.learn(big, 0.0, 0.0, big)
+    assert not c.W.any()  # frozen
+    tiny = Observation(0.0, 0.0, 0.0, 0.0, 0.001, 0.0, 0.001, 0.0)
+    c.act(tiny)
     assert not c.W.any()
-    c.act(Observation(0.0, 0.0, 0.0, 0.0, 0.001, 0.0, 0.001, 0.0))  # tiny command: adapts
+    c.learn(tiny, 0.0, 0.0, tiny)  # tiny command: adapts
     assert c.W.any()
 
 

@@ -31,6 +31,7 @@ def test_round_trip_identical_actions(tmp_path, spec, rudder):
 
 def _saved(tmp_path):
     c = make_controller("adhdp")
+    c.reset(np.random.default_rng(0))
     path = tmp_path / "c.npz"
     save_controller(c, path, ship=ShipModel(), rudder=rudder_preset("unlimited"))
     return path

@@ -41,7 +41,7 @@ def test_env_matches_the_simulator():
     for _ in range(100):
         obs, reward, _, trunc, info = env.step(np.array([-0.3], dtype=np.float32))
     r = simulate(
-        Const(ControlContext(control_period_s=0.5)),
+        Const(ControlContext(control_period_s=0.5, max_rudder_rad=rudder_preset("fast").max_angle_rad)),
         SCENARIOS["turn-90"],
         rudder=rudder_preset("fast"),
         disturbance=DISTURBANCE_PRESETS["none"],

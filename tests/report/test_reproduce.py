@@ -105,9 +105,11 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
     from adpilot.ship import ShipModel
 
     f = tmp_path / "mine.npz"
-    save_controller(
-        make_controller("adhdp", rudder=rudder_preset("fast")), f, ship=ShipModel(), rudder=rudder_preset("fast")
-    )
+    import numpy as np
+
+    ctrl = make_controller("adhdp", rudder=rudder_preset("fast"))
+    ctrl.reset(np.random.default_rng(0))
+    save_controller(ctrl, f, ship=ShipModel(), rudder=rudder_preset("fast"))
     jobs = [Job("realistic", "turn-90-long", "pid-fast", "pid-fast", "fast")]
     s1 = reproduce(
         tmp_path / "a",

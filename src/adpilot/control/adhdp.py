@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -48,10 +48,12 @@ __all__ = [
     "ADHDPAgent",
     "ADHDPConfig",
     "Schedule",
+    "UpdateOptions",
     "actor_step",
     "critic_paper_step",
     "critic_td_step",
     "critic_value",
+    "schedule_at",
 ]
 
 CRITIC_FORMS = ("paper", "td")
@@ -82,9 +84,14 @@ class Schedule:
 
     def at(self, t: float) -> float:
         """Learning rate at time ``t``."""
-        if math.isinf(self.time_constant):
-            return self.initial
-        return self.final + (self.initial - self.final) * math.exp(-t / self.time_constant)
+        return schedule_at(self.initial, self.final, self.time_constant, t)
+
+
+def schedule_at(initial: float, final: float, time_constant: float, t: float) -> float:
+    """Final + (initial − final)·exp(−t/time_constant); ``initial`` if the time constant is infinite."""
+    if math.isinf(time_constant):
+        return initial
+    return final + (initial - final) * math.exp(-t / time_constant)
 
 
 @dataclass(frozen=True)
@@ -207,6 +214,27 @@ def critic_value(pc: Params, x: np.ndarray, u: np.ndarray) -> tuple[float, list[
     return float(q[0]), acts
 
 
+class UpdateOptions(NamedTuple):
+    """How one network update runs (Si & Wang 2001 cycles, plus our stabilisers).
+
+    Attributes
+    ----------
+    cycles : int
+        Internal training cycles (N_c or N_a); 1 = one gradient step.
+    threshold : float
+        Stop the cycles when |e_c| < threshold (critic) or E_a < threshold (actor).
+    clip : float
+        Clip each gradient to this global norm; 0 = off.
+    max_norm : float
+        Rescale any weight array whose norm exceeds this after the step; 0 = off.
+    """
+
+    cycles: int = 1
+    threshold: float = 0.0
+    clip: float = 0.0
+    max_norm: float = 0.0
+
+
 def _clip(grads: Params, clip: float) -> Params:
     if clip <= 0.0:
         return grads
@@ -228,42 +256,25 @@ def _apply(p: Params, grads: Params, lr: float, max_norm: float) -> Params:
 
 
 def _critic_regress(
-    pc: Params,
-    x: np.ndarray,
-    u: np.ndarray,
-    scale: float,
-    target: float,
-    lr: float,
-    cycles: int,
-    threshold: float,
-    clip: float,
-    max_norm: float,
+    pc: Params, x: np.ndarray, u: np.ndarray, scale: float, target: float, lr: float, opts: UpdateOptions
 ) -> tuple[Params, float]:
     """Gradient descent on ½e_c², e_c = scale·Q(x, u) − target (fixed); both critic forms are this."""
     e_c = 0.0
-    for _ in range(cycles):
+    for _ in range(opts.cycles):
         q, acts = critic_value(pc, x, u)
         e_c = scale * q - target
-        if abs(e_c) < threshold:
+        if abs(e_c) < opts.threshold:
             break
         grads, _ = mlp_backward(pc, acts, np.array([e_c * scale]), "linear")
-        pc = _apply(pc, _clip(grads, clip), lr, max_norm)
+        pc = _apply(pc, _clip(grads, opts.clip), lr, opts.max_norm)
     return pc, e_c
 
 
 def critic_td_step(
-    pc: Params,
-    x_prev: np.ndarray,
-    u_prev: np.ndarray,
-    target: float,
-    lr: float,
-    cycles: int,
-    threshold: float,
-    clip: float,
-    max_norm: float,
+    pc: Params, x_prev: np.ndarray, u_prev: np.ndarray, target: float, lr: float, opts: UpdateOptions
 ) -> tuple[Params, float]:
     """Forward-TD critic update toward a fixed ``target`` = γ(t) + αQ(t). Returns (params, e_c)."""
-    return _critic_regress(pc, x_prev, u_prev, 1.0, target, lr, cycles, threshold, clip, max_norm)
+    return _critic_regress(pc, x_prev, u_prev, 1.0, target, lr, opts)
 
 
 def critic_paper_step(
@@ -274,30 +285,19 @@ def critic_paper_step(
     utility: float,
     alpha: float,
     lr: float,
-    cycles: int,
-    threshold: float,
-    clip: float,
-    max_norm: float,
+    opts: UpdateOptions,
 ) -> tuple[Params, float]:
     """Eqs (7)–(8) as printed: e_c = αQ(t) − [Q(t−1) − γ(t)], Δw = −l_c e_c α ∂Q(t)/∂w."""
-    return _critic_regress(pc, x, u, alpha, q_prev - utility, lr, cycles, threshold, clip, max_norm)
+    return _critic_regress(pc, x, u, alpha, q_prev - utility, lr, opts)
 
 
 def actor_step(
-    pa: Params,
-    pc: Params,
-    x: np.ndarray,
-    objective: str,
-    lr: float,
-    cycles: int,
-    threshold: float,
-    clip: float,
-    max_norm: float,
+    pa: Params, pc: Params, x: np.ndarray, objective: str, lr: float, opts: UpdateOptions
 ) -> tuple[Params, float]:
     """Actor update through the critic (eqs 14–15 or argmin Q). Returns (params, E_a)."""
     n_u = 0
     e_a = 0.0
-    for _ in range(cycles):
+    for _ in range(opts.cycles):
         u, a_acts = mlp_forward(pa, x, "bipolar")
         n_u = u.size
         q, c_acts = critic_value(pc, x, u)
@@ -309,10 +309,10 @@ def actor_step(
         else:
             e_a = q
             dl_du = dq_du
-        if e_a < threshold:
+        if e_a < opts.threshold:
             break
         grads, _ = mlp_backward(pa, a_acts, dl_du, "bipolar")
-        pa = _apply(pa, _clip(grads, clip), lr, max_norm)
+        pa = _apply(pa, _clip(grads, opts.clip), lr, opts.max_norm)
     return pa, e_a
 
 
@@ -339,11 +339,14 @@ class ADHDPAgent:
         self.n_action = int(n_action)
         self.critic: Params = {}
         self.actor: Params = {}
-        self.rng = np.random.default_rng(0)
+        self.rng: np.random.Generator | None = None  # given at reset (or begin_episode): never a hidden default
         self.diverged = False
         self.diverged_reason = ""
         self.time = 0.0
         self._q_prev: float | None = None
+        #: Optional replacement of the warm start's Adam loop (the compiled engine sets its kernel,
+        #: pinned to this loop by a test); ``None`` runs the readable NumPy loop below.
+        self.fit_backend = None
 
     # -- life cycle ------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
@@ -361,8 +364,10 @@ class ADHDPAgent:
         self.time = 0.0
         self.begin_episode()
 
-    def begin_episode(self) -> None:
-        """Forget the previous transition (weights and time are kept)."""
+    def begin_episode(self, rng: np.random.Generator | None = None) -> None:
+        """Forget the previous transition (weights and time are kept); ``rng`` replaces the exploration generator."""
+        if rng is not None:
+            self.rng = rng
         self._q_prev = None
 
     # -- acting -----------------------------------------------------------------------------------
@@ -376,6 +381,8 @@ class ADHDPAgent:
         u = self.policy(x)
         std = self.cfg.exploration_std.at(self.time)
         if std > 0.0 and not self.diverged:
+            if self.rng is None:
+                raise RuntimeError("exploration needs a generator: call reset(rng) or begin_episode(rng) first")
             u = np.clip(u + std * self.rng.standard_normal(u.shape), -0.999, 0.999)
         return u
 
@@ -394,50 +401,27 @@ class ADHDPAgent:
         c = self.cfg
         self.time += c.period
         if self.diverged:
-            return {"q": math.nan, "critic_error": math.nan, "actor_error": math.nan, "diverged": 1.0}
+            nan = math.nan
+            return {
+                "q": nan,
+                "critic_error": nan,
+                "actor_error": nan,
+                "critic_lr": nan,
+                "actor_lr": nan,
+                "diverged": 1.0,
+            }
         lc, la = c.critic_lr.at(self.time), c.actor_lr.at(self.time)
         u_now = self.policy(x)
         old_c, old_a = self.critic, self.actor
+        copts = UpdateOptions(c.critic_cycles, c.critic_threshold, c.grad_clip, c.weight_max_norm)
+        aopts = UpdateOptions(c.actor_cycles, c.actor_threshold, c.grad_clip, c.weight_max_norm)
         if c.critic_update == "td":
             q_now = 0.0 if terminal else self.q(x, u_now)
-            target = utility + c.alpha * q_now
-            self.critic, e_c = critic_td_step(
-                self.critic,
-                x_prev,
-                u_prev,
-                target,
-                lc,
-                c.critic_cycles,
-                c.critic_threshold,
-                c.grad_clip,
-                c.weight_max_norm,
-            )
+            self.critic, e_c = critic_td_step(self.critic, x_prev, u_prev, utility + c.alpha * q_now, lc, copts)
         else:
             q_prev = self._q_prev if self._q_prev is not None else self.q(x_prev, u_prev)
-            self.critic, e_c = critic_paper_step(
-                self.critic,
-                x,
-                u_now,
-                q_prev,
-                utility,
-                c.alpha,
-                lc,
-                c.critic_cycles,
-                c.critic_threshold,
-                c.grad_clip,
-                c.weight_max_norm,
-            )
-        self.actor, e_a = actor_step(
-            self.actor,
-            self.critic,
-            x,
-            c.actor_objective,
-            la,
-            c.actor_cycles,
-            c.actor_threshold,
-            c.grad_clip,
-            c.weight_max_norm,
-        )
+            self.critic, e_c = critic_paper_step(self.critic, x, u_now, q_prev, utility, c.alpha, lc, copts)
+        self.actor, e_a = actor_step(self.actor, self.critic, x, c.actor_objective, la, aopts)
         q_after = self.q(x, self.policy(x))
         self._q_prev = q_after
         reason = ""
@@ -453,7 +437,14 @@ class ADHDPAgent:
             self.critic, self.actor = old_c, old_a
             self.diverged = True
             self.diverged_reason = f"diverged at t = {self.time:g}: {reason}; learning stopped"
-            return {"q": q_after, "critic_error": e_c, "actor_error": e_a, "diverged": 1.0}
+            return {
+                "q": q_after,
+                "critic_error": e_c,
+                "actor_error": e_a,
+                "critic_lr": lc,
+                "actor_lr": la,
+                "diverged": 1.0,
+            }
         return {"q": q_after, "critic_error": e_c, "actor_error": e_a, "critic_lr": lc, "actor_lr": la, "diverged": 0.0}
 
     # -- warm start ---------------------------------------------------------------------------------
@@ -463,6 +454,9 @@ class ADHDPAgent:
         A named deviation from the paper (option ``warm_start`` of the heading controller): it gives
         the actor a prior on the control direction. Returns the final RMS error.
         """
+        if self.fit_backend is not None:
+            self.actor, rms = self.fit_backend(self.actor, xs, targets, iterations, lr)
+            return rms
         p = self.actor
         m = {k: np.zeros_like(v) for k, v in p.items()}
         v2 = {k: np.zeros_like(v) for k, v in p.items()}

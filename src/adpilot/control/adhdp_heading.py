@@ -27,7 +27,7 @@ import numpy as np
 from ..config import config_from_mapping, config_to_dict
 from ..errors import ConfigError, check_finite_positive, check_int, check_nonnegative
 from .adhdp import ADHDPAgent, ADHDPConfig
-from .base import ControlContext, Controller, Observation
+from .base import ControlContext, Controller, Observation, require_rng, rudder_scale
 
 __all__ = ["ADHDPController", "ADHDPHeadingConfig"]
 
@@ -114,14 +114,12 @@ class ADHDPController(Controller):
             agent_cfg = ADHDPConfig.from_dict({**agent_cfg.to_dict(), "period": context.control_period_s})
         self.agent = ADHDPAgent(agent_cfg, 2, 1)
         self.reset_on_simulate = True
-        self.warm_start_rms = math.nan
-        self.reset(np.random.default_rng(0))
+        self.warm_start_rms = math.nan  # weights exist after reset(rng) (the warm start runs once per reset)
 
     @property
     def rudder_scale(self) -> float:
         """|δ| [rad] commanded for an actor output of ±1."""
-        m = self.context.max_rudder_rad
-        return self.cfg.unlimited_rudder_scale_rad if math.isinf(m) else m
+        return rudder_scale(self.context.max_rudder_rad, self.cfg.unlimited_rudder_scale_rad)
 
     def features(self, obs: Observation) -> np.ndarray:
         """The networks' input for an observation."""
@@ -129,7 +127,7 @@ class ADHDPController(Controller):
         return heading_features(obs.error, obs.error_rate, es, eds)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
-        rng = rng if rng is not None else np.random.default_rng(0)
+        rng = require_rng(rng, self.name)
         self.agent.reset(rng)
         if self.cfg.warm_start == "pd":
             es, eds = self.cfg.input_scale
@@ -145,8 +143,8 @@ class ADHDPController(Controller):
             targets = np.clip(law, -0.9, 0.9)[:, None]
             self.warm_start_rms = self.agent.warm_start(pts, targets)
 
-    def begin_episode(self) -> None:  # noqa: D102
-        self.agent.begin_episode()
+    def begin_episode(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
+        self.agent.begin_episode(rng)
 
     def turn_effort(self, obs: Observation) -> float:
         """Actor output u ∈ (−1, 1) (positive = turn toward positive heading)."""

@@ -14,19 +14,47 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-__all__ = ["ControlContext", "Controller", "Observation", "utility_eq28", "wrap_angle"]
+__all__ = [
+    "ControlContext",
+    "Controller",
+    "Observation",
+    "require_rng",
+    "rudder_scale",
+    "utility_eq28",
+    "wrap_angle",
+    "wrap_angles",
+]
+
+
+def require_rng(rng: np.random.Generator | None, who: str) -> np.random.Generator:
+    """``rng`` itself; a clear error if it is missing (no controller falls back to a fixed seed)."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"{who}.reset needs a numpy Generator (split from the run's seed), got {type(rng).__name__}")
+    return rng
 
 
 def wrap_angle(a: float) -> float:
     """Wrap an angle [rad] to (-π, π]."""
-    w = math.fmod(a + math.pi, 2.0 * math.pi)
+    w = (a + math.pi) % (2.0 * math.pi)  # Python's float modulo: fmod, then + 2π if negative
     if w <= 0.0:
         w += 2.0 * math.pi
     return w - math.pi
 
 
+def wrap_angles(a: np.ndarray) -> np.ndarray:
+    """:func:`wrap_angle` element-wise (the same formula, for arrays)."""
+    w = np.fmod(np.asarray(a, dtype=float) + math.pi, 2.0 * math.pi)
+    w = np.where(w <= 0.0, w + 2.0 * math.pi, w)
+    return w - math.pi
+
+
+def rudder_scale(max_rudder_rad: float, unlimited_scale_rad: float) -> float:
+    """|δ| [rad] for a normalised command of ±1: the angle limit, or ``unlimited_scale_rad`` without one."""
+    return unlimited_scale_rad if math.isinf(max_rudder_rad) else max_rudder_rad
+
+
 def utility_eq28(e: float, e_dot: float, weight_e: float = 4.0, weight_e_dot: float = 4.0) -> float:
-    """Utility γ = (4e + 4ė)² of paper eq (28); e [rad], ė [rad/s]."""
+    """Utility γ = (4e + 4ė)² of paper eq (28); e [rad], ė [rad/s] (floats or arrays)."""
     s = weight_e * e + weight_e_dot * e_dot
     return s * s
 
@@ -77,17 +105,20 @@ class Controller:
         self.context = context
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
-        """Reset the per-episode state; ``rng`` drives any random initialisation."""
+        """Re-initialise (weights too); ``rng`` drives any random initialisation and exploration.
 
-    def begin_episode(self) -> None:
-        """Start a new episode keeping what was learned (called when not reset)."""
+        Controllers with random parts require ``rng`` (there is no hidden default generator).
+        """
+
+    def begin_episode(self, rng: np.random.Generator | None = None) -> None:
+        """Start a new episode keeping what was learned; ``rng``, if given, drives this episode's exploration."""
 
     def act(self, obs: Observation) -> float:
-        """Commanded rudder [rad] for this control period."""
+        """Commanded rudder [rad] for this control period (never changes learned parameters)."""
         raise NotImplementedError
 
     def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict[str, float]:
-        """Learn from one transition; return diagnostics (empty for fixed controllers)."""
+        """Learn from one transition (the only place parameters change); return diagnostics."""
         return {}
 
     def config(self) -> dict[str, Any]:

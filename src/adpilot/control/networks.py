@@ -8,10 +8,17 @@ r"""Neural networks with hand-written forward and backward passes (pure function
 
 Parameters are a flat ``dict[str, ndarray]`` (``W0, b0, W1, b1, …``), so they save as NPZ and a
 compiled engine can take them as arrays. Every gradient is tested against finite differences.
+
+Arithmetic order: one input (shape (d,)) is evaluated with sums in index order and ``tanh``/``exp``
+from the C library (:mod:`math`), exactly as the compiled kernel of :mod:`adpilot.sim.compiled`
+does, so both engines give bit-identical network outputs; the learning of the literal paper
+variants is chaotic and would otherwise amplify one-ulp differences. Batches (the warm start fit)
+use NumPy's vectorised ``tanh`` and BLAS, and agree with the kernel to rounding.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -22,6 +29,8 @@ __all__ = [
     "mlp_forward",
     "mlp_init",
     "mlp_layer_count",
+    "ordered_dot",
+    "ordered_matvec",
     "rbf_features",
     "rbf_grid_centres",
 ]
@@ -29,9 +38,28 @@ __all__ = [
 Params = dict[str, np.ndarray]
 
 
+def _libm(f, z: np.ndarray) -> np.ndarray:
+    """``f`` (a :mod:`math` function) element-wise: the C library's result, as in the compiled kernel."""
+    return np.fromiter(map(f, z.tolist()), float, z.size)
+
+
 def bipolar_sigmoid(q: np.ndarray) -> np.ndarray:
     """(1 − e^{−q})/(1 + e^{−q}) (paper eqs 5, 11, 13), computed as tanh(q/2) (no overflow)."""
-    return np.tanh(0.5 * q)
+    q = np.asarray(q, dtype=float)
+    return _libm(math.tanh, 0.5 * q) if q.ndim == 1 else np.tanh(0.5 * q)
+
+
+def ordered_matvec(W: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """W @ a for one input, summing over the input index in order (as the compiled kernel does)."""
+    z = a[0] * W[:, 0]
+    for j in range(1, a.shape[0]):
+        z = z + a[j] * W[:, j]
+    return z
+
+
+def ordered_dot(a: np.ndarray, b: np.ndarray) -> float:
+    """Σ a_i b_i summed in index order (as the compiled kernel does)."""
+    return float(np.add.accumulate(a * b)[-1]) if a.size else 0.0
 
 
 def mlp_init(
@@ -82,7 +110,7 @@ def mlp_forward(p: Params, x: np.ndarray, output: str = "linear") -> tuple[np.nd
     a = x
     n = mlp_layer_count(p)
     for i in range(n):
-        z = a @ p[f"W{i}"].T
+        z = ordered_matvec(p[f"W{i}"], a) if a.ndim == 1 else a @ p[f"W{i}"].T
         b = p.get(f"b{i}")
         if b is not None:
             z = z + b
@@ -128,11 +156,12 @@ def mlp_backward(
             grads[f"W{i}"] = np.outer(delta, acts[i])
             if f"b{i}" in p:
                 grads[f"b{i}"] = delta.copy()
+            delta = ordered_matvec(p[f"W{i}"].T, delta)
         else:
             grads[f"W{i}"] = delta.T @ acts[i]
             if f"b{i}" in p:
                 grads[f"b{i}"] = delta.sum(axis=0)
-        delta = delta @ p[f"W{i}"]
+            delta = delta @ p[f"W{i}"]
     return grads, delta
 
 
@@ -145,5 +174,8 @@ def rbf_grid_centres(lo: Sequence[float], hi: Sequence[float], n: int) -> np.nda
 
 def rbf_features(x: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
     """Gaussian basis h_j(x) = exp(−‖x − c_j‖²/(2 b_j²)) (eq 21); shape (n_centres,)."""
-    d2 = np.sum((centres - x) ** 2, axis=1)
-    return np.exp(-d2 / (2.0 * widths**2))
+    diff = centres - x
+    d2 = diff[:, 0] * diff[:, 0]
+    for j in range(1, diff.shape[1]):
+        d2 = d2 + diff[:, j] * diff[:, j]
+    return _libm(math.exp, -d2 / (2.0 * (widths * widths)))

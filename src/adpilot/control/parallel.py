@@ -31,19 +31,21 @@ import numpy as np
 
 from ..errors import ConfigError
 from .adhdp_heading import ADHDPController
-from .base import ControlContext, Controller, Observation
+from .base import ControlContext, Controller, Observation, require_rng
 from .rbf_adaptive import RBFAdaptiveController
 
-__all__ = ["SELECTION_RULES", "ParallelController", "select_rudder"]
+__all__ = ["SELECTION_RULES", "ParallelController", "select_rudder", "select_rudder_code"]
 
 SELECTION_RULES = ("lesser", "lesser-reducing", "larger", "mean", "signed-min", "signed-max", "actor", "adaptive")
 
 
-def select_rudder(u_actor: float, u_adaptive: float, error: float, rudder_sign: float, rule: str) -> tuple[float, int]:
-    """Apply a selection rule. Returns ``(rudder, source)`` with source 0 = actor, 1 = adaptive, 2 = both."""
-    if rule == "lesser":
+def select_rudder_code(
+    u_actor: float, u_adaptive: float, error: float, rudder_sign: float, rule: int
+) -> tuple[float, int]:
+    """:func:`select_rudder` with the rule given by its index in :data:`SELECTION_RULES` (compiled engine)."""
+    if rule == 0:  # lesser
         return (u_actor, 0) if abs(u_actor) <= abs(u_adaptive) else (u_adaptive, 1)
-    if rule == "lesser-reducing":
+    if rule == 1:  # lesser-reducing
         want = math.copysign(1.0, error) * rudder_sign  # the rudder sign that reduces the error
         ok_a = u_actor * want > 0
         ok_r = u_adaptive * want > 0
@@ -52,19 +54,24 @@ def select_rudder(u_actor: float, u_adaptive: float, error: float, rudder_sign: 
         if ok_r and not ok_a:
             return u_adaptive, 1
         return (u_actor, 0) if abs(u_actor) <= abs(u_adaptive) else (u_adaptive, 1)
-    if rule == "larger":
+    if rule == 2:  # larger
         return (u_actor, 0) if abs(u_actor) >= abs(u_adaptive) else (u_adaptive, 1)
-    if rule == "mean":
+    if rule == 3:  # mean
         return 0.5 * (u_actor + u_adaptive), 2
-    if rule == "signed-min":
+    if rule == 4:  # signed-min
         return (u_actor, 0) if u_actor <= u_adaptive else (u_adaptive, 1)
-    if rule == "signed-max":
+    if rule == 5:  # signed-max
         return (u_actor, 0) if u_actor >= u_adaptive else (u_adaptive, 1)
-    if rule == "actor":
+    if rule == 6:  # actor
         return u_actor, 0
-    if rule == "adaptive":
-        return u_adaptive, 1
-    raise ConfigError("controller.selection", rule, f"must be one of {list(SELECTION_RULES)}")
+    return u_adaptive, 1  # adaptive
+
+
+def select_rudder(u_actor: float, u_adaptive: float, error: float, rudder_sign: float, rule: str) -> tuple[float, int]:
+    """Apply a selection rule. Returns ``(rudder, source)`` with source 0 = actor, 1 = adaptive, 2 = both."""
+    if rule not in SELECTION_RULES:
+        raise ConfigError("controller.selection", rule, f"must be one of {list(SELECTION_RULES)}")
+    return select_rudder_code(u_actor, u_adaptive, error, rudder_sign, SELECTION_RULES.index(rule))
 
 
 class ParallelController(Controller):
@@ -91,14 +98,14 @@ class ParallelController(Controller):
         self.last_source = -1
 
     def reset(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
-        rng = rng if rng is not None else np.random.default_rng(0)
-        a, b = rng.spawn(2)
+        a, b = require_rng(rng, self.name).spawn(2)
         self.actor.reset(a)
         self.adaptive.reset(b)
 
-    def begin_episode(self) -> None:  # noqa: D102
-        self.actor.begin_episode()
-        self.adaptive.begin_episode()
+    def begin_episode(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
+        a, b = rng.spawn(2) if rng is not None else (None, None)
+        self.actor.begin_episode(a)
+        self.adaptive.begin_episode(b)
 
     def act(self, obs: Observation) -> float:  # noqa: D102
         ua = self.actor.act(obs)
@@ -108,6 +115,7 @@ class ParallelController(Controller):
 
     def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
         d = dict(self.actor.learn(prev_obs, applied_rudder, utility, obs))
+        self.adaptive.learn(prev_obs, applied_rudder, utility, obs)
         d["source"] = float(self.last_source)
         return d
 

@@ -120,6 +120,8 @@ def pid_step(
 class PIDController(Controller):
     """PID heading controller (see module docstring)."""
 
+    family = "pid"
+
     def __init__(self, config: PIDConfig, context: ControlContext) -> None:
         super().__init__(context)
         self.cfg = config
@@ -129,7 +131,7 @@ class PIDController(Controller):
     def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
         self.begin_episode()
 
-    def begin_episode(self) -> None:  # noqa: D102
+    def begin_episode(self, rng=None) -> None:  # noqa: D102
         self._integral = 0.0
         self._filt = 0.0
 

@@ -12,8 +12,8 @@ so that with f̂ = f the error obeys ë + k2 ė + k1 e = 0 (eq 20); s² + k2 s +
 
     dŴ/dt = −φ EᵀPB h(E),   B = [0, 1]ᵀ,
 
-integrated over each control period (forward Euler), which makes V̇ = −½‖E‖² ≤ 0 for an exactly
-representable f.
+integrated over each control period (forward Euler) in ``learn`` (``act`` only computes δ), which
+makes V̇ = −½‖E‖² ≤ 0 for an exactly representable f.
 
 Design constant g (``g``): ``None`` takes b21 of the ship model (the instantaneous rudder
 effectiveness, negative here); its sign must equal the ship's ``rudder_sign``. Only k/g and φ/g
@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
@@ -34,9 +34,17 @@ from scipy.linalg import solve_continuous_lyapunov
 from ..config import config_from_mapping, config_to_dict
 from ..errors import ConfigError, check_finite_positive, check_int, check_nonnegative
 from .base import ControlContext, Controller, Observation
-from .networks import rbf_features, rbf_grid_centres
+from .networks import ordered_dot, rbf_features, rbf_grid_centres
 
-__all__ = ["RBFAdaptiveConfig", "RBFAdaptiveController", "lyapunov_P", "rbf_adaptive_step"]
+__all__ = [
+    "RBFAdaptiveConfig",
+    "RBFAdaptiveController",
+    "RBFDesign",
+    "lyapunov_P",
+    "rbf_adapt",
+    "rbf_command",
+    "rbf_input_features",
+]
 
 
 def lyapunov_P(k1: float, k2: float) -> np.ndarray:  # noqa: N802 - the paper's P
@@ -118,36 +126,50 @@ class RBFAdaptiveConfig:
         return config_from_mapping(cls, data, "controller")
 
 
-def rbf_adaptive_step(
-    W: np.ndarray,
-    e: float,
-    e_dot: float,
-    k1: float,
-    k2: float,
-    pb: np.ndarray,
-    phi: float,
-    g: float,
-    centres: np.ndarray,
-    width: float,
-    e_scale: float,
-    edot_scale: float,
-    dt: float,
-    u_max: float,
-    freeze_when_saturated: bool,
-    sigma: float,
-) -> tuple[float, np.ndarray, float]:
-    """One control period: rudder δ (eq 19) and the weights after integrating eq (23).
+class RBFDesign(NamedTuple):
+    """The resolved constants of one adaptive RBF controller (SI; see the module docstring).
 
-    ``pb`` is P·B (the second column of P). Returns ``(delta, W_new, f_hat)``.
+    ``pb`` = (P·B)ᵀ = the second column of P (eq 22); ``u_max`` = the rudder's angle limit [rad].
     """
-    h = rbf_features(np.array([e / e_scale, e_dot / edot_scale]), centres, np.full(centres.shape[0], width))
-    f_hat = float(W @ h)
-    delta = (-f_hat + k1 * e + k2 * e_dot) / g
-    if freeze_when_saturated and abs(delta) > u_max:
-        return delta, W, f_hat
-    s = e * pb[0] + e_dot * pb[1]  # EᵀPB
-    w_dot = -phi * s * h - sigma * phi * W
-    return delta, W + dt * w_dot, f_hat
+
+    k1: float
+    k2: float
+    g: float
+    phi: float
+    sigma: float
+    pb0: float
+    pb1: float
+    centres: np.ndarray
+    width: float
+    e_scale: float
+    edot_scale: float
+    u_max: float
+    freeze_when_saturated: bool
+
+
+def rbf_input_features(d: RBFDesign, e: float, e_dot: float) -> np.ndarray:
+    """h(E) of eq (21) on the scaled error [e/e_scale, ė/ė_scale]."""
+    x = np.array([e / d.e_scale, e_dot / d.edot_scale])
+    return rbf_features(x, d.centres, np.full(d.centres.shape[0], d.width))
+
+
+def rbf_command(d: RBFDesign, W: np.ndarray, h: np.ndarray, e: float, e_dot: float) -> tuple[float, float]:
+    """Rudder δ of eq (19) with f̂ = Ŵᵀh (eq 21). Returns ``(delta, f_hat)``."""
+    f_hat = ordered_dot(W, h)
+    return (-f_hat + d.k1 * e + d.k2 * e_dot) / d.g, f_hat
+
+
+def rbf_adapt(
+    d: RBFDesign, W: np.ndarray, h: np.ndarray, e: float, e_dot: float, delta: float, dt: float
+) -> np.ndarray:
+    """Ŵ after integrating eq (23) (forward Euler over ``dt``), or Ŵ unchanged while frozen.
+
+    dŴ/dt = −φ EᵀPB h − σφŴ; frozen while |δ| > u_max if ``freeze_when_saturated``.
+    """
+    if d.freeze_when_saturated and abs(delta) > d.u_max:
+        return W
+    s = e * d.pb0 + e_dot * d.pb1  # EᵀPB
+    return W + dt * (-d.phi * s * h - d.sigma * d.phi * W)
 
 
 class RBFAdaptiveController(Controller):
@@ -174,31 +196,37 @@ class RBFAdaptiveController(Controller):
         self.W = np.zeros(self.centres.shape[0])
         self.reset_on_simulate = True
         self.last_f_hat = 0.0
+        self.design = RBFDesign(
+            self.k1,
+            self.k2,
+            self.g,
+            float(config.phi),
+            float(config.sigma),
+            float(self.pb[0]),
+            float(self.pb[1]),
+            self.centres,
+            float(config.width),
+            float(config.input_scale[0]),
+            float(config.input_scale[1]),
+            float(context.max_rudder_rad),
+            bool(config.freeze_when_saturated),
+        )
 
     def reset(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
         self.W = np.zeros(self.centres.shape[0])
 
     def act(self, obs: Observation) -> float:  # noqa: D102
-        c = self.cfg
-        delta, self.W, self.last_f_hat = rbf_adaptive_step(
-            self.W,
-            obs.error,
-            obs.error_rate,
-            self.k1,
-            self.k2,
-            self.pb,
-            c.phi,
-            self.g,
-            self.centres,
-            c.width,
-            c.input_scale[0],
-            c.input_scale[1],
-            self.context.control_period_s,
-            self.context.max_rudder_rad,
-            c.freeze_when_saturated,
-            c.sigma,
-        )
+        h = rbf_input_features(self.design, obs.error, obs.error_rate)
+        delta, self.last_f_hat = rbf_command(self.design, self.W, h, obs.error, obs.error_rate)
         return delta
+
+    def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
+        # eq (23) over the period that just ended, with the error and the command of its start
+        d = self.design
+        h = rbf_input_features(d, prev_obs.error, prev_obs.error_rate)
+        delta, _ = rbf_command(d, self.W, h, prev_obs.error, prev_obs.error_rate)
+        self.W = rbf_adapt(d, self.W, h, prev_obs.error, prev_obs.error_rate, delta, self.context.control_period_s)
+        return {}
 
     def lyapunov_value(self, e: float, e_dot: float, w_tilde: np.ndarray) -> float:
         """V = ½EᵀPE + W̃ᵀW̃/(2φ)."""

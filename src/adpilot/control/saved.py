@@ -62,6 +62,9 @@ def save_controller(
 ) -> None:
     """Write ``ctrl`` (configuration + learned arrays) to ``path`` (.npz), atomically."""
     arrays = {k: np.asarray(v, dtype=np.float64) for k, v in ctrl.state_dict().items()}
+    expected = ctrl.expected_shapes() if hasattr(ctrl, "expected_shapes") else {}
+    if set(expected) - set(arrays):
+        raise ValueError(f"{ctrl.name} has no weights yet: reset(rng) or train it before saving")
     config = ctrl.config()
     meta: dict[str, Any] = {
         "format": FORMAT,

@@ -9,8 +9,9 @@
 - Reward: −γ with γ = (4e + 4ė)² the paper's utility (eq 28), at each control step.
 - Episode: the scenario's duration (``truncated``); ``terminated`` is never set (no failure state).
 
-The plant is stepped with the same exact ZOH matrices and actuator function as
-:func:`adpilot.simulate.simulate`; noise comes from the environment's ``np_random``.
+The environment steps the simulator's own :class:`~adpilot.sim.episode.Episode` (the reference
+engine's plant, actuator, set-point schedule and noise): there is no second simulator. The noise
+of each episode is drawn at ``reset`` from the environment's ``np_random``.
 """
 
 from __future__ import annotations
@@ -22,13 +23,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..actuator import actuator_step, rudder_preset
-from ..control.base import utility_eq28, wrap_angle
+from ..actuator import rudder_preset
+from ..control.base import rudder_scale, utility_eq28
 from ..disturbance import disturbance_preset
-from ..errors import ConfigError
-from ..integrate import zoh_discretise
 from ..scenarios import get_scenario
 from ..ship import ShipModel, load_particulars
+from ..sim.episode import Episode
+from ..sim.plant import check_run_size
 
 __all__ = ["HeadingControlEnv"]
 
@@ -73,65 +74,51 @@ class HeadingControlEnv(gym.Env):
         self.scenario = get_scenario(scenario)
         self.rudder = rudder_preset(rudder)
         self.noise = disturbance_preset(disturbance)
-        m = round(control_period_s / dt)
-        if m < 1 or abs(m * dt - control_period_s) > 1e-9:
-            raise ConfigError("control_period_s", control_period_s, f"must be a positive multiple of dt = {dt:g}")
+        n = check_run_size(self.scenario, dt, control_period_s)
         self.dt = float(dt)
-        self.substeps = int(m)
         self.control_period_s = float(control_period_s)
-        self.scale = unlimited_rudder_scale_rad if math.isinf(self.rudder.max_angle_rad) else self.rudder.max_angle_rad
-        Phi, G = zoh_discretise(self.ship.A, np.column_stack([self.ship.B, np.eye(3)]), self.dt)
-        self._Phi, self._Gb, self._Ge = Phi, G[:, 0], G[:, 1:]
-        self.n_steps = round(self.scenario.duration_s / self.control_period_s)
+        self.substeps = round(control_period_s / dt)
+        self.scale = rudder_scale(self.rudder.max_angle_rad, unlimited_rudder_scale_rad)
+        self.n_steps = -(-n // self.substeps)
         self.observation_space = spaces.Box(
             np.array([-math.pi, -OBS_RATE_LIMIT], dtype=np.float32),
             np.array([math.pi, OBS_RATE_LIMIT], dtype=np.float32),
             dtype=np.float32,
         )
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        self._x = np.zeros(3)
-        self._delta = 0.0
-        self._k = 0
-
-    def _reference(self, t: float) -> float:
-        ref = self.scenario.setpoints[0][1]
-        for ts, h in self.scenario.setpoints:
-            if t + 1e-9 >= ts:
-                ref = h
-        return ref
+        self._episode: Episode | None = None
 
     def _obs(self) -> np.ndarray:
-        t = self._k * self.control_period_s
-        e = wrap_angle(self._reference(t) - self._x[2])
-        edot = min(max(-self._x[1], -OBS_RATE_LIMIT), OBS_RATE_LIMIT)
-        return np.clip(np.array([e, edot], dtype=np.float32), self.observation_space.low, self.observation_space.high)
+        o = self._episode.observation()
+        edot = min(max(o.error_rate, -OBS_RATE_LIMIT), OBS_RATE_LIMIT)
+        return np.clip(
+            np.array([o.error, edot], dtype=np.float32), self.observation_space.low, self.observation_space.high
+        )
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # noqa: D102
         super().reset(seed=seed)
-        self._x = np.array([0.0, 0.0, self.scenario.initial_heading_rad])
-        self._delta = 0.0
-        self._k = 0
+        # the same episode machinery as the simulator; the noise of the whole episode comes from np_random
+        self._episode = Episode(
+            self.ship,
+            self.scenario,
+            self.rudder,
+            self.noise,
+            self.dt,
+            self.control_period_s,
+            "zoh",
+            self.np_random,
+        )
         return self._obs(), {"t": 0.0}
 
     def step(self, action):  # noqa: D102
+        if self._episode is None:
+            raise RuntimeError("call reset() before step()")
         a = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
-        cmd = a * self.scale
-        r = self.rudder
-        w = self.noise.sample(self.np_random, self.substeps, self.dt)
-        x = self._x
-        for j in range(self.substeps):
-            self._delta = (
-                cmd
-                if r.unlimited
-                else actuator_step(
-                    self._delta, cmd, self.dt, r.max_angle_rad, r.max_rate_radps, r.servo_time_constant_s
-                )
-            )
-            x = self._Phi @ x + self._Gb * self._delta + self._Ge @ w[j]
-        self._x = x
-        self._k += 1
+        ep = self._episode
+        ep.advance(a * self.scale)
         obs = self._obs()
         reward = -utility_eq28(float(obs[0]), float(obs[1]))
-        truncated = self._k >= self.n_steps
-        info = {"t": self._k * self.control_period_s, "heading_rad": float(x[2]), "rudder_rad": self._delta}
+        truncated = ep.done
+        k = ep.k
+        info = {"t": ep.t, "heading_rad": float(ep.psi[k]), "rudder_rad": ep.applied}
         return obs, float(reward), False, truncated, info

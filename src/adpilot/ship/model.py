@@ -84,6 +84,8 @@ class ShipModel:
     particulars: ShipParticulars = PAPER_SHIP
     A: np.ndarray = field(init=False, repr=False)
     B: np.ndarray = field(init=False, repr=False)
+    #: Plant kind for the engines (:class:`adpilot.sim.plant.Plant`).
+    kind: str = field(default="linear", init=False, repr=False)
 
     def __post_init__(self) -> None:
         A, B = state_space_closed_form(self.particulars)

@@ -1,0 +1,278 @@
+"""Run specs on an engine: one at a time (:func:`run`) or many at once (:func:`run_batch`).
+
+Engines (:data:`ENGINES`):
+
+``"compiled"`` (default)
+    :mod:`adpilot.sim.compiled`, numba. If numba cannot be imported, or the controller's family
+    has no kernel, the reference engine runs instead, with a one-line notice on stderr.
+``"python"``
+    :func:`adpilot.sim.reference.simulate`, the readable loop (the oracle).
+
+Both leave the controller object in the same state, so multi-episode training works on either.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+
+from ..actuator import RUDDER_PRESETS, RudderLimits
+from ..control.base import Controller
+from ..disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..errors import ConfigError
+from ..scenarios import Scenario
+from ..ship.model import ShipModel
+from .episode import build_result, prepare
+from .plant import check_seed, spawn_generators
+from .reference import check_context, run_config, simulate
+from .result import SimResult
+from .spec import RunSpec
+
+__all__ = ["ENGINES", "compiled_available", "run", "run_batch", "simulate_compiled", "simulate_with"]
+
+ENGINES = ("compiled", "python")
+
+_COMPILED: Any = None
+_COMPILED_ERROR = ""
+_NOTICED: set[str] = set()
+
+
+def _compiled():
+    global _COMPILED, _COMPILED_ERROR
+    if _COMPILED is None and not _COMPILED_ERROR:
+        if os.environ.get("ADPILOT_NO_NUMBA"):
+            _COMPILED_ERROR = "ADPILOT_NO_NUMBA is set"
+        else:
+            try:
+                from . import compiled as mod
+
+                _COMPILED = mod
+            except Exception as exc:  # ImportError, or a broken numba/llvmlite install
+                _COMPILED_ERROR = f"numba is not available ({type(exc).__name__}: {exc})"
+    return _COMPILED
+
+
+def compiled_available() -> bool:
+    """True if the compiled engine can run here."""
+    return _compiled() is not None
+
+
+def _notice(msg: str) -> None:
+    if msg not in _NOTICED:
+        _NOTICED.add(msg)
+        print(f"adpilot: notice: {msg}", file=sys.stderr, flush=True)
+
+
+def check_engine(engine: str) -> str:
+    """``engine`` if it is one of :data:`ENGINES`, else a one-line :class:`ConfigError`."""
+    if engine not in ENGINES:
+        raise ConfigError("engine", engine, f"must be one of {list(ENGINES)}")
+    return engine
+
+
+@contextmanager
+def _compiled_warm_start(controller: Controller, mod):
+    agents = [a for a in _agents(controller)]
+    for a in agents:
+        a.fit_backend = mod.warm_start_fit
+    try:
+        yield
+    finally:
+        for a in agents:
+            a.fit_backend = None
+
+
+def _agents(controller: Controller):
+    fam = getattr(controller, "family", None)
+    if fam == "adhdp":
+        yield controller.agent
+    elif fam == "parallel":
+        yield controller.actor.agent
+
+
+def simulate_compiled(
+    controller: Controller,
+    scenario: Scenario,
+    *,
+    ship: ShipModel | None = None,
+    rudder: RudderLimits | None = None,
+    disturbance: WhiteNoise | None = None,
+    dt: float = 0.01,
+    integrator: str = "zoh",
+    seed: int = 0,
+    reset_controller: bool = True,
+    config: dict[str, Any] | None = None,
+) -> SimResult:
+    """:func:`~adpilot.sim.reference.simulate` on the compiled engine (same arguments, same result to ~1e-12).
+
+    Falls back to the reference engine, with a one-line notice, if numba is unavailable or the
+    controller's family has no kernel.
+    """
+    mod = _compiled()
+    if mod is None:
+        _notice(f"{_COMPILED_ERROR}; the reference engine runs instead (pip install numba)")
+    elif not mod.supports(controller):
+        _notice(f"controller {getattr(controller, 'name', '?')!r} has no compiled kernel; the reference engine runs it")
+        mod = None
+    if mod is None:
+        return simulate(
+            controller,
+            scenario,
+            ship=ship,
+            rudder=rudder,
+            disturbance=disturbance,
+            dt=dt,
+            integrator=integrator,
+            seed=seed,
+            reset_controller=reset_controller,
+            config=config,
+        )
+    ship = ship if ship is not None else ShipModel()
+    rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
+    disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
+    seed = check_seed(seed)
+    check_context(controller, ship, rudder)
+    tc = controller.context.control_period_s
+    rng_noise, rng_ctrl = spawn_generators(seed, 2)
+    pre = prepare(ship, scenario, disturbance, dt, tc, integrator, rng_noise)
+    with _compiled_warm_start(controller, mod):
+        if reset_controller:
+            controller.reset(rng_ctrl)
+        else:
+            controller.begin_episode(rng_ctrl)
+    p = mod.pack(controller)
+    n = pre.n
+    X = np.empty((n + 1, 3))
+    cmd = np.zeros(n + 1)
+    app = np.zeros(n + 1)
+    n_ctrl = -(-n // pre.m) + 1
+    diag = np.full((n_ctrl, 7), np.nan)
+    n_run, stop, n_learn, div_k = mod.run_kernel(
+        p["fam"],
+        p["sign"],
+        p["tc"],
+        n,
+        pre.m,
+        pre.dt,
+        integrator == "zoh",
+        pre.phi,
+        pre.gd,
+        pre.xi,
+        np.asarray(ship.A, dtype=float),
+        np.asarray(ship.B, dtype=float),
+        pre.w,
+        float(scenario.initial_heading_rad),
+        pre.reference,
+        rudder.unlimited,
+        float(rudder.max_angle_rad),
+        float(rudder.max_rate_radps),
+        float(rudder.servo_time_constant_s),
+        p["pp"],
+        p["pst"],
+        p["ap"],
+        p["ai"],
+        p["ast"],
+        p["Wc"],
+        p["bc"],
+        p["sc"],
+        p["Wa"],
+        p["ba"],
+        p["sa"],
+        p["rng"],
+        p["rp"],
+        p["cen"],
+        p["Wr"],
+        p["sel"],
+        X,
+        cmd,
+        app,
+        diag,
+    )
+    mod.unpack(controller, p)
+    events: list[str] = []
+    diagnostics: dict[str, np.ndarray] = {}
+    if p["fam"] in (1, 3):
+        names = ["q", "critic_error", "actor_error", "critic_lr", "actor_lr", "diverged"]
+        if p["fam"] == 3:
+            names.append("source")
+        diagnostics = {k: diag[:n_learn, i].copy() for i, k in enumerate(names)}
+    if div_k >= 0 and (stop == 0 or div_k < n_run):
+        events.append(f"diverged at t = {div_k * pre.dt:.3f} s")
+    if stop == 1:
+        events.append(f"non-finite state at t = {n_run * pre.dt:.3f} s; run stopped")
+    elif stop == 2:
+        events.append(f"non-finite rudder command at t = {n_run * pre.dt:.3f} s; run stopped")
+    if config is None:
+        config = run_config(controller, scenario, ship, rudder, disturbance, pre.dt, integrator, seed)
+    return build_result(
+        X[: n_run + 1],
+        pre.reference[: n_run + 1],
+        cmd[: n_run + 1],
+        app[: n_run + 1],
+        pre.dt,
+        scenario,
+        seed,
+        config,
+        diagnostics,
+        events,
+        "compiled",
+    )
+
+
+def simulate_with(engine: str) -> Callable[..., SimResult]:
+    """The simulate function of ``engine`` (both take the same arguments)."""
+    return simulate_compiled if check_engine(engine) == "compiled" else simulate
+
+
+def run(spec: RunSpec, engine: str = "compiled", controller: Controller | None = None) -> SimResult:
+    """Run one spec. ``controller`` (built by ``spec.build_controller()``) may be passed to keep it afterwards."""
+    plant = spec.plant()
+    ctrl = controller if controller is not None else spec.build_controller(plant)
+    return simulate_with(engine)(
+        ctrl,
+        spec.scenario,
+        ship=plant,
+        rudder=spec.rudder,
+        disturbance=spec.disturbance,
+        dt=spec.dt_s,
+        integrator=spec.integrator,
+        seed=spec.seed,
+        reset_controller=not spec.is_saved_controller,
+        config=spec.to_dict(),
+    )
+
+
+def run_batch(
+    specs: Sequence[RunSpec],
+    engine: str = "compiled",
+    threads: int | None = None,
+    on_done: Callable[[int, SimResult], None] | None = None,
+) -> list[SimResult]:
+    """Run many independent specs; results in the order of ``specs``.
+
+    With ``threads`` > 1 (default: the number of cores) episodes run concurrently; the compiled
+    kernel releases the GIL. Each run is seeded on its own, so the results do not depend on the
+    number of threads.
+    """
+    check_engine(engine)
+    threads = threads if threads is not None else min(len(specs), os.cpu_count() or 1)
+    if threads <= 1 or len(specs) <= 1:
+        out = []
+        for i, s in enumerate(specs):
+            r = run(s, engine)
+            if on_done is not None:
+                on_done(i, r)
+            out.append(r)
+        return out
+    with ThreadPoolExecutor(max_workers=threads) as ex:
+        results = list(ex.map(lambda s: run(s, engine), specs))
+    if on_done is not None:
+        for i, r in enumerate(results):
+            on_done(i, r)
+    return results

@@ -1,0 +1,131 @@
+"""The plant interface the engines step, and the pieces of one run both engines share.
+
+A plant is a deterministic model ẋ = f(x, δ) + ω with state [v, r, ψ] (the heading last), no
+random state. :class:`Plant` is the interface; :class:`~adpilot.ship.ShipModel` (the linear model
+of eqs 24–27) implements it. A new model (e.g. a nonlinear one) implements the same methods and a
+``kind``; the engines branch on ``kind``, their callers (``run``, ``sweep``, ``reproduce``) do not
+change.
+
+Both engines use :func:`check_run_size`, :func:`setpoint_schedule`, :func:`spawn_generators` and
+:func:`discretise` from here, so the step grid, the set-point schedule, the noise and the
+discretisation are one implementation.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ..errors import ConfigError, check_finite_positive, check_in_range
+from ..integrate import zoh_discretise
+from ..scenarios import Scenario
+
+__all__ = [
+    "DT_RANGE_S",
+    "INTEGRATORS",
+    "MAX_SEED",
+    "MAX_STEPS",
+    "Plant",
+    "check_run_size",
+    "check_seed",
+    "discretise",
+    "setpoint_schedule",
+    "spawn_generators",
+]
+
+#: Most integration steps one run may have (≈ 300 MB of memory at the limit; docs/files.md).
+MAX_STEPS = 1_000_000
+#: Allowed integration steps [s].
+DT_RANGE_S = (1e-4, 10.0)
+#: Largest seed (seeds are stored as 64-bit integers).
+MAX_SEED = 2**63 - 1
+#: Integrators: exact zero-order hold, or classical RK4 with the inputs held over the step.
+INTEGRATORS = ("zoh", "rk4")
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """What an engine needs from a plant (SI units, radians)."""
+
+    #: Engine code of the model ("linear": ẋ = A x + B δ + ω).
+    kind: str
+
+    @property
+    def rudder_sign(self) -> float:
+        """+1 if a positive rudder turns toward positive heading, −1 otherwise."""
+        ...
+
+    def derivatives(self, x: np.ndarray, delta: float, w: np.ndarray | None = None) -> np.ndarray:
+        """ẋ at state ``x`` [v, r, ψ] with rudder ``delta`` [rad] and disturbance ``w``."""
+        ...
+
+
+def check_seed(seed: object, field: str = "seed") -> int:
+    """An integer seed in [0, 2**63 − 1], or a one-line :class:`ConfigError`."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise ConfigError(field, seed, "must be an integer in [0, 2**63 - 1]")
+    return int(seed)
+
+
+def check_run_size(scenario: Scenario, dt: float, control_period_s: float | None = None) -> int:
+    """Validate ``dt`` (and the control period) against the scenario; return the number of steps.
+
+    Refuses a ``dt`` outside :data:`DT_RANGE_S`, a run of more than :data:`MAX_STEPS` steps or of
+    none, set-points closer together than one step, and a control period that is not a positive
+    multiple of ``dt`` or longer than the run, each with a one-line :class:`ConfigError`.
+    """
+    dt = check_in_range("simulation.dt_s", dt, *DT_RANGE_S)
+    n_exact = scenario.duration_s / dt
+    if n_exact > MAX_STEPS:
+        raise ConfigError(
+            "simulation.dt_s",
+            dt,
+            f"a {scenario.duration_s:g} s run at this step has {n_exact:.3g} steps; at most {MAX_STEPS} are allowed "
+            "(use a larger dt or a shorter scenario)",
+        )
+    n = round(n_exact)
+    if n < 1:
+        raise ConfigError("simulation.dt_s", dt, f"must be <= the scenario's duration {scenario.duration_s:g} s")
+    steps = [round(t / dt) for t, _ in scenario.setpoints]
+    for i in range(1, len(steps)):
+        if steps[i] <= steps[i - 1] or steps[i] >= n:
+            raise ConfigError(
+                f"scenario.setpoint[{i}].t_s",
+                scenario.setpoints[i][0],
+                f"set-points must be at least one step (dt = {dt:g} s) apart and before the end",
+            )
+    if control_period_s is not None:
+        tc = check_finite_positive("controller.control_period_s", control_period_s)
+        m_ratio = tc / dt
+        m = round(m_ratio)
+        if m < 1 or abs(m_ratio - m) > 1e-9 * max(1.0, m_ratio):
+            raise ConfigError("controller.control_period_s", tc, f"must be a positive multiple of dt = {dt:g} s")
+        if m > n:
+            raise ConfigError(
+                "controller.control_period_s", tc, f"must be <= the scenario's duration {scenario.duration_s:g} s"
+            )
+    return n
+
+
+def spawn_generators(seed: int, n: int = 2) -> list[np.random.Generator]:
+    """``n`` independent generators from one seed: [noise, controller, ...]."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
+
+
+def setpoint_schedule(scenario: Scenario, dt: float, n: int) -> np.ndarray:
+    """The heading set-point [rad] at each of the ``n + 1`` step instants (each change on the step grid)."""
+    change_steps = [round(ts / dt) for ts, _ in scenario.setpoints]
+    ref = np.empty(n + 1)
+    for i, (_, h) in enumerate(scenario.setpoints):
+        end = change_steps[i + 1] if i + 1 < len(change_steps) else n + 1
+        ref[change_steps[i] : end] = h
+    return ref
+
+
+def discretise(plant: Plant, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact ZOH of a linear plant: x⁺ = Φ x + Γ_δ δ + Γ_ω ω. Returns ``(Phi, Gamma_delta, Gamma_w)``."""
+    if plant.kind != "linear":
+        raise ConfigError("plant.kind", plant.kind, "the zoh integrator needs a linear plant (use rk4)")
+    Phi, G = zoh_discretise(plant.A, np.column_stack([plant.B, np.eye(3)]), dt)  # type: ignore[attr-defined]
+    return Phi, np.ascontiguousarray(G[:, 0]), np.ascontiguousarray(G[:, 1:])

@@ -1,0 +1,171 @@
+"""The reference engine: the readable closed loop, one control instant at a time (the oracle).
+
+:func:`simulate` runs a controller object through an :class:`~adpilot.sim.episode.Episode`. At each
+control instant it calls ``learn(prev_obs, applied_rudder, γ, obs)`` (after the first) and then
+``act(obs)``; the command is held until the next instant. The seed is split with ``SeedSequence``
+into one generator for the noise and one for the controller, so the same seed gives bit-identical
+results and no global RNG is touched. The compiled engine (:mod:`adpilot.sim.compiled`) is pinned
+to this loop by tests.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from ..actuator import RUDDER_PRESETS, RudderLimits
+from ..control.base import Controller, Observation, utility_eq28
+from ..disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..errors import ConfigError
+from ..scenarios import Scenario
+from ..ship.model import ShipModel
+from .episode import Episode, build_result
+from .plant import check_seed, spawn_generators
+from .result import SimResult
+
+__all__ = ["check_context", "run_config", "simulate"]
+
+
+def check_context(controller: Controller, plant: ShipModel, rudder: RudderLimits) -> None:
+    """Refuse a controller built for another rudder or ship sign than the loop it is placed in."""
+    ctx = controller.context
+    same_limit = ctx.max_rudder_rad == rudder.max_angle_rad
+    if not same_limit or ctx.rudder_sign != plant.rudder_sign:
+        raise ConfigError(
+            "rudder" if not same_limit else "ship",
+            rudder.name if not same_limit else f"rudder_sign {plant.rudder_sign:+g}",
+            f"the controller was built for a rudder limit of {math.degrees(ctx.max_rudder_rad):g}° and rudder sign "
+            f"{ctx.rudder_sign:+g}; build the controller and the loop from one RunSpec",
+        )
+
+
+def run_config(
+    controller: Controller,
+    scenario: Scenario,
+    plant: ShipModel,
+    rudder: RudderLimits,
+    disturbance: WhiteNoise,
+    dt: float,
+    integrator: str,
+    seed: int,
+) -> dict[str, Any]:
+    """The run mapping of these parts (the layout of :meth:`RunSpec.to_dict`)."""
+    return {
+        "seed": int(seed),
+        "simulation": {"dt_s": float(dt), "integrator": integrator},
+        "ship": plant.particulars.to_dict(),
+        "rudder": rudder.to_dict(),
+        "disturbance": disturbance.to_dict(),
+        "scenario": scenario.to_dict(),
+        "controller": controller.config(),
+    }
+
+
+def simulate(
+    controller: Controller,
+    scenario: Scenario,
+    *,
+    ship: ShipModel | None = None,
+    rudder: RudderLimits | None = None,
+    disturbance: WhiteNoise | None = None,
+    dt: float = 0.01,
+    integrator: str = "zoh",
+    seed: int = 0,
+    reset_controller: bool = True,
+    callback: Callable[[int, Observation, float], bool] | None = None,
+    config: dict[str, Any] | None = None,
+) -> SimResult:
+    """Simulate one closed-loop run with the reference engine.
+
+    Parameters
+    ----------
+    controller : Controller
+        Acts every ``controller.context.control_period_s`` (a multiple of ``dt``, within 1e-9
+        relative); its context must match ``ship`` and ``rudder`` (checked).
+    scenario : Scenario
+        Set-points and duration.
+    ship : ShipModel, optional
+        Paper ship (Table 1) by default.
+    rudder : RudderLimits, optional
+        ``unlimited`` by default (paper mode).
+    disturbance : WhiteNoise, optional
+        The ``default`` preset by default.
+    dt : float
+        Integration step [s].
+    integrator : {"zoh", "rk4"}
+        Exact zero-order hold (default) or RK4 with the inputs held over the step.
+    seed : int
+        Split into [noise, controller] generators by ``SeedSequence``.
+    reset_controller : bool
+        Call ``controller.reset(rng)`` first (re-initialise, with the seed's controller
+        generator); False keeps what the controller learned and calls ``begin_episode(rng)``.
+    callback : callable, optional
+        ``callback(k, obs, command) -> bool`` at each control instant; return True to stop early.
+    config : dict, optional
+        The run mapping to record (default: built from the parts).
+
+    Returns
+    -------
+    SimResult
+    """
+    ship = ship if ship is not None else ShipModel()
+    rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
+    disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
+    seed = check_seed(seed)
+    check_context(controller, ship, rudder)
+    tc = controller.context.control_period_s
+    rng_noise, rng_ctrl = spawn_generators(seed, 2)
+    ep = Episode(ship, scenario, rudder, disturbance, dt, tc, integrator, rng_noise)
+    if reset_controller:
+        controller.reset(rng_ctrl)
+    else:
+        controller.begin_episode(rng_ctrl)
+
+    prev_obs: Observation | None = None
+    diag: dict[str, list[float]] = {}
+    events: list[str] = []
+    n_run = ep.n
+    isfinite = math.isfinite
+    while not ep.done:
+        k = ep.k
+        if not ep.state_finite():
+            events.append(f"non-finite state at t = {k * ep.dt:.3f} s; run stopped")
+            n_run = k
+            break
+        obs = ep.observation()
+        if prev_obs is not None:
+            d = controller.learn(prev_obs, ep.applied, utility_eq28(obs.error, obs.error_rate), obs)
+            for key, val in d.items():
+                diag.setdefault(key, []).append(val)
+            if d.get("diverged") and not any(ev.startswith("diverged") for ev in events):
+                events.append(f"diverged at t = {k * ep.dt:.3f} s")
+        cmd = controller.act(obs)
+        if not isfinite(cmd):
+            events.append(f"non-finite rudder command at t = {k * ep.dt:.3f} s; run stopped")
+            n_run = k
+            break
+        prev_obs = obs
+        if callback is not None and callback(k, obs, cmd):
+            events.append(f"stopped by callback at t = {k * ep.dt:.3f} s")
+            n_run = k
+            break
+        ep.advance(cmd)
+    X, ref, cmd_arr, app_arr = ep.arrays(n_run)
+    if config is None:
+        config = run_config(controller, scenario, ship, rudder, disturbance, ep.dt, integrator, seed)
+    return build_result(
+        X,
+        ref,
+        cmd_arr,
+        app_arr,
+        ep.dt,
+        scenario,
+        seed,
+        config,
+        {k: np.asarray(v, dtype=float) for k, v in diag.items()},
+        events,
+        "python",
+    )

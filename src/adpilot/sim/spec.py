@@ -1,0 +1,340 @@
+"""``RunSpec``: one frozen, validated description of a run.
+
+A run is a ship, a rudder, a disturbance, a scenario, a controller, an integration step, an
+integrator and a seed. :class:`RunSpec` holds all of them, validated once; it builds the
+controller's :class:`~adpilot.control.base.ControlContext` from *its own* ship and rudder (so
+the controller and the actuator cannot disagree), and it round-trips through a mapping (TOML or
+JSON)::
+
+    seed = 0
+    [simulation]
+    dt_s = 0.01
+    integrator = "zoh"
+    [ship]            # particulars (SI), or ship = "paper" or a .toml path
+    [rudder]          # name, max_angle_deg, max_rate_degps, servo_time_constant_s; or a preset name
+    [disturbance]     # intensities; or a preset name
+    [scenario]        # set-points; or a scenario name or .toml path
+    [controller]      # the full controller table; or a preset name, a preset file or a saved .npz
+
+:meth:`RunSpec.from_dict` takes either form; :meth:`RunSpec.to_dict` writes the full one, which
+is what ``config.toml`` next to every run holds, so any run can be rebuilt from its files.
+:func:`apply_overrides` sets dotted keys (``ship.speed_mps``, ``controller.adaptive.phi``) on top
+of a base: the sweep's grid.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..actuator import RUDDER_PRESETS, RudderLimits
+from ..disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..errors import ConfigError, short_repr
+from ..scenarios import SCENARIOS, Scenario, get_scenario, scenario_from_mapping
+from ..ship import PAPER_SHIP, ShipModel, ShipParticulars, load_particulars, particulars_from_mapping
+from .plant import INTEGRATORS, check_run_size, check_seed
+
+__all__ = ["SPEC_FORMAT_VERSION", "SPEC_KEYS", "RunSpec", "apply_overrides", "resolve_mapping"]
+
+#: Version of the mapping :meth:`RunSpec.to_dict` writes.
+SPEC_FORMAT_VERSION = 1
+#: Top-level keys of a run specification (``run`` and ``mode`` are informational and ignored on load).
+SPEC_KEYS = ("seed", "simulation", "ship", "rudder", "disturbance", "scenario", "controller")
+_INFO_KEYS = ("run", "mode", "format_version")
+_SIM_KEYS = ("dt_s", "integrator")
+
+
+def _json(data: Any) -> str:
+    from ..io import json_clean
+
+    return json.dumps(json_clean(data, True), sort_keys=True, separators=(",", ":"))
+
+
+def _sha256(path: str) -> str:
+    from ..io import read_limited
+
+    return hashlib.sha256(read_limited(path, "controller", limit=256 * 1024 * 1024)).hexdigest()
+
+
+# ---------------------------------------------------------------------------------------------
+# mappings: shorthands → full tables
+# ---------------------------------------------------------------------------------------------
+
+
+def _resolve_controller(value: Any) -> dict[str, Any]:
+    from ..control.registry import CONTROLLER_PRESETS, load_controller_preset
+
+    if isinstance(value, dict):
+        return copy.deepcopy(value)
+    if not isinstance(value, str) or not value.strip():
+        raise ConfigError("controller", value, "must be a preset name, a preset .toml, a saved .npz or a table")
+    if value in CONTROLLER_PRESETS:
+        family, params, period = CONTROLLER_PRESETS[value]
+        return {"type": family, "control_period_s": period, **copy.deepcopy(params)}
+    if value.endswith(".npz"):
+        return {"saved": value, "sha256": _sha256(value)}
+    if value.endswith(".toml") or Path(value).is_file():
+        return dict(load_controller_preset(value))
+    raise ConfigError("controller", value, f"unknown controller; allowed: {sorted(CONTROLLER_PRESETS)} or a file")
+
+
+def resolve_mapping(data: Any, where: str = "run") -> dict[str, Any]:
+    """A run mapping with every shorthand (preset name, file path) replaced by its full table.
+
+    Unknown top-level keys are refused with a one-line :class:`ConfigError`.
+    """
+    if not isinstance(data, dict):
+        raise ConfigError(where, data, "must be a table")
+    out: dict[str, Any] = {}
+    for k, v in data.items():
+        if k in _INFO_KEYS:
+            continue
+        if k not in SPEC_KEYS:
+            raise ConfigError(f"{k}", short_repr(v), f"unknown key of a run; allowed: {list(SPEC_KEYS)}")
+        out[k] = v
+    ship = out.get("ship", "paper")
+    if isinstance(ship, str):
+        ship = PAPER_SHIP.to_dict() if ship == "paper" else load_particulars(ship).to_dict()
+    out["ship"] = copy.deepcopy(ship)
+    rudder = out.get("rudder", "unlimited")
+    if isinstance(rudder, str):
+        if rudder not in RUDDER_PRESETS:
+            raise ConfigError("rudder", rudder, f"unknown preset; allowed: {sorted(RUDDER_PRESETS)} or a table")
+        rudder = RUDDER_PRESETS[rudder].to_dict()
+    out["rudder"] = copy.deepcopy(rudder)
+    dist = out.get("disturbance", "default")
+    if isinstance(dist, str):
+        if dist not in DISTURBANCE_PRESETS:
+            raise ConfigError("disturbance", dist, f"unknown preset; allowed: {sorted(DISTURBANCE_PRESETS)} or a table")
+        dist = DISTURBANCE_PRESETS[dist].to_dict()
+    out["disturbance"] = copy.deepcopy(dist)
+    sc = out.get("scenario", "turn-90")
+    if isinstance(sc, str):
+        sc = get_scenario(sc).to_dict()
+    out["scenario"] = copy.deepcopy(sc)
+    if "controller" not in out:
+        raise ConfigError("controller", None, "missing: a run needs a controller (preset name, file or table)")
+    out["controller"] = _resolve_controller(out["controller"])
+    sim = out.get("simulation", {})
+    if not isinstance(sim, dict):
+        raise ConfigError("simulation", sim, "must be a table with dt_s and integrator")
+    out["simulation"] = dict(sim)
+    out.setdefault("seed", 0)
+    return out
+
+
+def apply_overrides(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """``base`` (resolved) with each dotted key of ``overrides`` set, e.g. ``ship.speed_mps``.
+
+    The first part must be a run key (:data:`SPEC_KEYS`); a dotted key through a value that is not
+    a table is refused. Values are not checked here: :meth:`RunSpec.from_dict` checks them.
+    """
+    out = resolve_mapping(base)
+    for key, value in overrides.items():
+        if not isinstance(key, str) or not key or any(p == "" for p in key.split(".")):
+            raise ConfigError("grid", short_repr(key), "keys must be dotted names such as 'ship.speed_mps'")
+        parts = key.split(".")
+        if parts[0] not in SPEC_KEYS:
+            raise ConfigError(key, short_repr(value), f"unknown run key {parts[0]!r}; allowed: {list(SPEC_KEYS)}")
+        if len(parts) == 1:
+            if parts[0] in ("ship", "rudder", "disturbance", "scenario", "controller") and isinstance(value, str):
+                out[parts[0]] = resolve_mapping({"controller": "pid-paper", parts[0]: value})[parts[0]]
+                if parts[0] == "controller":
+                    out["controller"] = _resolve_controller(value)
+            else:
+                out[parts[0]] = copy.deepcopy(value)
+            continue
+        node = out
+        for i, p in enumerate(parts[:-1]):
+            nxt = node.get(p)
+            if nxt is None:
+                nxt = node[p] = {}
+            if not isinstance(nxt, dict):
+                raise ConfigError(key, short_repr(value), f"{'.'.join(parts[: i + 1])} is not a table")
+            node = nxt
+        node[parts[-1]] = copy.deepcopy(value)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# the specification
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run, validated (see module docstring). Build with :meth:`create` or :meth:`from_dict`.
+
+    Parameters
+    ----------
+    controller_json : str
+        The controller's full table as canonical JSON (read it with :attr:`controller`).
+    scenario : Scenario
+    ship : ShipParticulars
+    rudder : RudderLimits
+    disturbance : WhiteNoise
+    dt_s : float
+        Integration step [s].
+    integrator : {"zoh", "rk4"}
+    seed : int
+        Split by ``SeedSequence`` into the noise and controller generators.
+    """
+
+    controller_json: str
+    scenario: Scenario = field(default_factory=lambda: SCENARIOS["turn-90"])
+    ship: ShipParticulars = PAPER_SHIP
+    rudder: RudderLimits = field(default_factory=lambda: RUDDER_PRESETS["unlimited"])
+    disturbance: WhiteNoise = field(default_factory=lambda: DISTURBANCE_PRESETS["default"])
+    dt_s: float = 0.01
+    integrator: str = "zoh"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_seed(self.seed)
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError("simulation.integrator", self.integrator, f"must be one of {list(INTEGRATORS)}")
+        ctrl = self.build_controller()  # validates the controller table against this ship and rudder
+        check_run_size(self.scenario, self.dt_s, ctrl.context.control_period_s)
+
+    # -- construction -------------------------------------------------------------------------
+    @classmethod
+    def create(cls, controller: Any, **parts: Any) -> RunSpec:
+        """A spec from a controller (preset name, file or table) and any of the mapping's parts.
+
+        ``parts`` take the same shorthands as :meth:`from_dict`: ``scenario="narrow-river"``,
+        ``rudder="fast"``, ``ship="paper"``, ``seed=3``, ``dt_s=0.01``, ``integrator="zoh"``.
+        """
+        data: dict[str, Any] = {"controller": controller}
+        sim = {}
+        for k in _SIM_KEYS:
+            if k in parts:
+                sim[k] = parts.pop(k)
+        if sim:
+            data["simulation"] = sim
+        for k, v in parts.items():
+            if isinstance(v, ShipParticulars):
+                v = v.to_dict()
+            elif isinstance(v, (RudderLimits, WhiteNoise, Scenario)):
+                v = v.to_dict()
+            data[k] = v
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: Any, overrides: dict[str, Any] | None = None) -> RunSpec:
+        """Build from a run mapping (shorthands allowed) and optional dotted ``overrides``."""
+        from ..config import config_from_mapping
+
+        d = apply_overrides(data, overrides or {})
+        sim = d["simulation"]
+        for k in sim:
+            if k not in _SIM_KEYS:
+                raise ConfigError(f"simulation.{k}", short_repr(sim[k]), f"unknown key; allowed: {list(_SIM_KEYS)}")
+        dt = sim.get("dt_s", 0.01)
+        if isinstance(dt, bool) or not isinstance(dt, (int, float)):
+            raise ConfigError("simulation.dt_s", dt, "must be a number [s]")
+        integ = sim.get("integrator", "zoh")
+        ship = particulars_from_mapping(d["ship"], where="ship")
+        r = d["rudder"]
+        if not isinstance(r, dict):
+            raise ConfigError("rudder", r, "must be a preset name or a table")
+        allowed = {"name", "max_angle_deg", "max_rate_degps", "servo_time_constant_s"}
+        for k in r:
+            if k not in allowed:
+                raise ConfigError(f"rudder.{k}", short_repr(r[k]), f"unknown key; allowed: {sorted(allowed)}")
+        for k in ("max_angle_deg", "max_rate_degps", "servo_time_constant_s"):
+            v = r.get(k, 0.0 if k == "servo_time_constant_s" else math.inf)
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ConfigError(f"rudder.{k}", short_repr(v), "must be a number")
+        rname = r.get("name", "custom")
+        if not isinstance(rname, str):
+            raise ConfigError("rudder.name", short_repr(rname), "must be a string")
+        rudder = RudderLimits.from_deg(
+            r.get("max_angle_deg", math.inf),
+            r.get("max_rate_degps", math.inf),
+            r.get("servo_time_constant_s", 0.0),
+            name=rname,
+        )
+        dist = config_from_mapping(WhiteNoise, d["disturbance"], "disturbance")
+        scenario = scenario_from_mapping(d["scenario"])
+        ctrl = d["controller"]
+        if not isinstance(ctrl, dict):
+            raise ConfigError("controller", short_repr(ctrl), "must be a table")
+        if "saved" in ctrl:
+            extra = set(ctrl) - {"saved", "sha256"}
+            if extra:
+                raise ConfigError(f"controller.{sorted(extra)[0]}", "", "a saved controller takes only saved, sha256")
+            path = ctrl["saved"]
+            if not isinstance(path, str):
+                raise ConfigError("controller.saved", short_repr(path), "must be the path of a saved .npz")
+            digest = _sha256(path)
+            if ctrl.get("sha256", digest) != digest:
+                raise ConfigError(
+                    "controller.saved", path, "the file has changed since this run was specified (sha256 differs)"
+                )
+            ctrl = {"saved": path, "sha256": digest}
+        else:
+            from ..control.registry import controller_from_mapping
+
+            ctrl = controller_from_mapping(ctrl, ShipModel(ship), rudder).config()
+        return cls(
+            controller_json=_json(ctrl),
+            scenario=scenario,
+            ship=ship,
+            rudder=rudder,
+            disturbance=dist,
+            dt_s=float(dt),
+            integrator=integ if isinstance(integ, str) else short_repr(integ),
+            seed=check_seed(d["seed"]),
+        )
+
+    # -- views -----------------------------------------------------------------------------------
+    @property
+    def controller(self) -> dict[str, Any]:
+        """The controller's full table (a fresh copy)."""
+        return json.loads(self.controller_json)
+
+    @property
+    def is_saved_controller(self) -> bool:
+        """True for a controller loaded from a saved ``.npz`` (it keeps its weights: no reset)."""
+        return "saved" in self.controller
+
+    def plant(self) -> ShipModel:
+        """The ship model."""
+        return ShipModel(self.ship)
+
+    def build_controller(self, plant: ShipModel | None = None):
+        """A fresh controller whose context comes from this spec's ship and rudder."""
+        plant = plant if plant is not None else self.plant()
+        ctrl = self.controller
+        if "saved" in ctrl:
+            from ..control.saved import load_controller
+
+            return load_controller(ctrl["saved"], ship=plant, rudder=self.rudder)
+        from ..control.registry import controller_from_mapping
+
+        return controller_from_mapping(ctrl, plant, self.rudder)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The full run mapping (TOML/JSON-ready); :meth:`from_dict` of it gives this spec back."""
+        return {
+            "seed": self.seed,
+            "simulation": {"dt_s": self.dt_s, "integrator": self.integrator},
+            "ship": self.ship.to_dict(),
+            "rudder": self.rudder.to_dict(),
+            "disturbance": self.disturbance.to_dict(),
+            "scenario": self.scenario.to_dict(),
+            "controller": self.controller,
+        }
+
+    def replace(self, **overrides: Any) -> RunSpec:
+        """A copy with dotted overrides applied (``seed=3``, ``**{"ship.speed_mps": 9.0}``)."""
+        return RunSpec.from_dict(self.to_dict(), overrides)
+
+    def key(self) -> str:
+        """A stable identifier of this run (hash of its full mapping)."""
+        return hashlib.sha256(_json({"v": SPEC_FORMAT_VERSION, **self.to_dict()}).encode()).hexdigest()[:20]
