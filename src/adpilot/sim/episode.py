@@ -194,7 +194,9 @@ def build_result(
 ) -> SimResult:
     """A :class:`SimResult` from the recorded arrays (the utility of eq 28 is computed here, once)."""
     n_run = states.shape[0] - 1
-    err = wrap_angles(reference - states[:, 2])
+    with np.errstate(over="ignore", invalid="ignore"):  # a blown-up state gives inf/NaN, reported by its event
+        err = wrap_angles(reference - states[:, 2])
+        util = utility_eq28(err, -states[:, 1])
     cfg = dict(config)
     cfg["run"] = {**cfg.get("run", {}), "steps_run": n_run, "engine": engine}
     return SimResult(
@@ -203,7 +205,7 @@ def build_result(
         reference=frozen_array(reference),
         rudder_cmd=frozen_array(rudder_cmd),
         rudder=frozen_array(rudder),
-        utility=frozen_array(utility_eq28(err, -states[:, 1])),
+        utility=frozen_array(util),
         legs=tuple(scenario.legs),
         seed=int(seed),
         config=cfg,

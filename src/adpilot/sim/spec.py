@@ -207,9 +207,11 @@ class RunSpec:
         """A spec from a controller (preset name, file or table) and any of the mapping's parts.
 
         ``parts`` take the same shorthands as :meth:`from_dict`: ``scenario="narrow-river"``,
-        ``rudder="fast"``, ``ship="paper"``, ``seed=3``, ``dt_s=0.01``, ``integrator="zoh"``.
+        ``rudder="fast"``, ``ship="paper"``, ``seed=3``, ``dt_s=0.01``, ``integrator="zoh"``; dotted
+        keys (``**{"controller.adaptive.phi": 2e-5}``) are overrides.
         """
         data: dict[str, Any] = {"controller": controller}
+        overrides = {k: parts.pop(k) for k in [k for k in parts if "." in k]}
         sim = {}
         for k in _SIM_KEYS:
             if k in parts:
@@ -222,7 +224,7 @@ class RunSpec:
             elif isinstance(v, (RudderLimits, WhiteNoise, Scenario)):
                 v = v.to_dict()
             data[k] = v
-        return cls.from_dict(data)
+        return cls.from_dict(data, overrides)
 
     @classmethod
     def from_dict(cls, data: Any, overrides: dict[str, Any] | None = None) -> RunSpec:
