@@ -156,48 +156,74 @@ MAX_RUDDER_RATE_DEGPS = 1000.0
 MAX_SERVO_TAU_S = 100.0
 
 
-def cmd_simulate(args: argparse.Namespace) -> int:
-    """``adpilot simulate``: one run, its files."""
+def _rudder_flags(args: argparse.Namespace, base):
+    """The rudder of ``--rudder`` with the ``--max-angle-deg`` / ``--max-rate-degps`` / ``--servo-tau-s`` overrides."""
     from .actuator import RudderLimits
-    from .control.registry import make_controller
-    from .disturbance import disturbance_preset
-    from .report.runs import write_run
-    from .scenarios import get_scenario
-    from .simulate import check_run_size, simulate
 
-    check_in_range("--settling-band", args.settling_band, 0.0, 1.0, lo_open=True, hi_open=True)
+    if all(getattr(args, k, None) is None for k in ("max_angle_deg", "max_rate_degps", "servo_tau_s")):
+        return base
+    return RudderLimits(
+        max_angle_rad=base.max_angle_rad
+        if args.max_angle_deg is None
+        else _deg_limit("--max-angle-deg", args.max_angle_deg, MAX_RUDDER_ANGLE_DEG),
+        max_rate_radps=base.max_rate_radps
+        if args.max_rate_degps is None
+        else _deg_limit("--max-rate-degps", args.max_rate_degps, MAX_RUDDER_RATE_DEGPS),
+        servo_time_constant_s=base.servo_time_constant_s
+        if args.servo_tau_s is None
+        else check_in_range("--servo-tau-s", args.servo_tau_s, 0.0, MAX_SERVO_TAU_S),
+        name=f"{base.name}+custom",
+    )
+
+
+def _spec_from_args(args: argparse.Namespace):
+    """The RunSpec of ``adpilot simulate``: from ``--config`` (a run's config.toml), or from the flags."""
+    from .io import load_toml
+    from .sim import RunSpec
+
+    overrides = {}
+    if args.config is not None:
+        given = [f for f, v in (("--controller", args.controller), ("--scenario", args.scenario)) if v is not None]
+        given += [f for f, v in (("--rudder", args.rudder), ("--particulars", args.particulars)) if v is not None]
+        if given:
+            raise ConfigError(given[0], getattr(args, given[0][2:]), "cannot be combined with --config (edit the file)")
+        data = load_toml(args.config, "--config")
+        if args.seed is not None:
+            overrides["seed"] = args.seed
+        args.flags.pop("seed", None)
+        return RunSpec.from_dict(data, overrides)
+    missing = [f for f, v in (("--controller", args.controller), ("--scenario", args.scenario)) if v is None]
+    if args.rudder is None:
+        missing.append("--rudder")
+    if missing:
+        raise _UsageError(f"the following arguments are required: {', '.join(missing)} (or --config FILE)")
     if args.control_period is not None:
         args.flags["controller.control_period_s"] = "--control-period"
-    ship = _ship(args.particulars)
-    rudder = _rudder(args.rudder)
-    if any(v is not None for v in (args.max_angle_deg, args.max_rate_degps, args.servo_tau_s)):
-        rudder = RudderLimits(
-            max_angle_rad=rudder.max_angle_rad
-            if args.max_angle_deg is None
-            else _deg_limit("--max-angle-deg", args.max_angle_deg, MAX_RUDDER_ANGLE_DEG),
-            max_rate_radps=rudder.max_rate_radps
-            if args.max_rate_degps is None
-            else _deg_limit("--max-rate-degps", args.max_rate_degps, MAX_RUDDER_RATE_DEGPS),
-            servo_time_constant_s=rudder.servo_time_constant_s
-            if args.servo_tau_s is None
-            else check_in_range("--servo-tau-s", args.servo_tau_s, 0.0, MAX_SERVO_TAU_S),
-            name=f"{rudder.name}+custom",
-        )
-    scenario = get_scenario(args.scenario)
-    check_run_size(scenario, args.dt)
-    ctrl = make_controller(args.controller, ship=ship, rudder=rudder, control_period_s=args.control_period)
-    dist = disturbance_preset(args.disturbance)
-    res = simulate(
-        ctrl,
-        scenario,
-        ship=ship,
-        rudder=rudder,
-        disturbance=dist,
-        dt=args.dt,
-        seed=args.seed,
-        reset_controller=getattr(ctrl, "reset_on_simulate", True),
-    )
-    mode = "paper" if rudder.unlimited else "realistic"
+        overrides["controller.control_period_s"] = args.control_period
+    if args.controller.endswith(".npz") and args.control_period is not None:
+        raise ConfigError("--control-period", args.control_period, "a saved controller keeps the period it was trained with")
+    rudder = _rudder_flags(args, _rudder(args.rudder))
+    data = {
+        "controller": args.controller,
+        "scenario": args.scenario,
+        "rudder": rudder.to_dict(),
+        "ship": args.particulars if args.particulars is not None else "paper",
+        "disturbance": args.disturbance,
+        "seed": 0 if args.seed is None else args.seed,
+        "simulation": {"dt_s": args.dt},
+    }
+    return RunSpec.from_dict(data, overrides)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """``adpilot simulate``: one run, its files."""
+    from .report.runs import write_run
+    from .sim import run
+
+    check_in_range("--settling-band", args.settling_band, 0.0, 1.0, lo_open=True, hi_open=True)
+    spec = _spec_from_args(args)
+    res = run(spec, args.engine)
+    mode = "paper" if spec.rudder.unlimited else "realistic"
     meta = write_run(res, args.out, mode=mode, settling_band=args.settling_band)
     for leg in meta["legs"]:
         print(
@@ -208,7 +234,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         )
     for ev in res.events:
         print(f"event: {ev}")
-    print(f"wrote {Path(args.out) / 'metrics.json'}, trace.csv, config.toml, figure.png")
+    print(f"wrote {Path(args.out) / 'metrics.json'}, trace.csv, config.toml, figure.png ({res.engine} engine)")
     return 0
 
 
@@ -249,6 +275,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         resume=args.resume,
         disturbance=disturbance_preset(args.disturbance),
         quiet=args.quiet,
+        engine=args.engine,
     )
     print(f"trained {args.controller} for {len(hist)} episodes; saved to {args.out}")
     return 0
@@ -445,6 +472,15 @@ def cmd_tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def _engine_flag(s: argparse.ArgumentParser) -> None:
+    s.add_argument(
+        "--engine",
+        choices=["compiled", "python"],
+        default="compiled",
+        help="compiled (numba, default) or python (the readable reference loop); results agree to 1e-9",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (sub-commands register themselves here)."""
     p = _Parser(prog="adpilot", description="Learning-based heading control of surface vessels.")
@@ -460,10 +496,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_ship, flags={})
 
     s = sub.add_parser("simulate", help="simulate one closed-loop run and write its files")
-    s.add_argument("--controller", type=_name, required=True, help="preset name or preset/saved-controller file")
-    s.add_argument("--scenario", type=_name, required=True, help="scenario name or TOML file")
-    s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
-    s.add_argument("--seed", type=_nonneg_int, default=0)
+    s.add_argument("--config", type=_path, metavar="FILE", help="a run's config.toml: rebuild and rerun that run")
+    s.add_argument("--controller", type=_name, help="preset name or preset/saved-controller file")
+    s.add_argument("--scenario", type=_name, help="scenario name or TOML file")
+    s.add_argument("--rudder", choices=["unlimited", "fast", "solas"])
+    s.add_argument("--seed", type=_nonneg_int, default=None, help="seed (default 0, or the --config file's)")
     s.add_argument("--particulars", type=_path, metavar="FILE")
     s.add_argument("--disturbance", default="default", help="disturbance preset: default | none")
     s.add_argument("--dt", type=float, default=0.01, help="integration step [s] (default 0.01)")
@@ -472,6 +509,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
     s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")
     s.add_argument("--settling-band", type=float, default=0.02, help="settling band fraction (default 0.02)")
+    _engine_flag(s)
     s.add_argument("--out", type=_path, required=True, metavar="DIR")
     s.set_defaults(func=cmd_simulate, flags={"simulation.dt_s": "--dt", "seed": "--seed"})
 
@@ -507,6 +545,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--disturbance", default="default")
     s.add_argument("--resume", action="store_true", help="continue an interrupted training run in --out")
     s.add_argument("--quiet", action="store_true")
+    _engine_flag(s)
     s.add_argument("--out", type=_path, required=True, metavar="FILE.npz")
     s.set_defaults(func=cmd_train, flags={"out": "--out", "seed": "--seed"})
 

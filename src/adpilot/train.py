@@ -18,7 +18,6 @@ import numpy as np
 
 from .actuator import RudderLimits
 from .control.base import Controller
-from .control.registry import make_controller
 from .control.saved import load_controller, read_meta, save_controller
 from .disturbance import DISTURBANCE_PRESETS, WhiteNoise
 from .errors import ConfigError
@@ -26,7 +25,7 @@ from .io import json_clean
 from .metrics import leg_metrics
 from .scenarios import Scenario
 from .ship.model import ShipModel
-from .simulate import simulate
+from .sim import RunSpec, run
 
 __all__ = ["train_controller"]
 
@@ -47,8 +46,12 @@ def train_controller(
     resume: bool = False,
     disturbance: WhiteNoise | None = None,
     quiet: bool = False,
+    engine: str = "compiled",
 ) -> tuple[Controller, list[dict[str, Any]]]:
     """Train ``spec`` for ``episodes`` episodes on ``scenario``; save to ``out`` after each.
+
+    Every episode is a :class:`~adpilot.sim.RunSpec` of the same parts with the episode's seed, run
+    on ``engine`` with the controller kept between episodes (both engines leave it in the same state).
 
     Returns the trained controller and the per-episode history (IAE, settling time of each leg,
     divergence events).
@@ -57,14 +60,14 @@ def train_controller(
     if out.suffix != ".npz":
         raise ConfigError("out", str(out), "a saved controller file must end in .npz")
     disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
+    base = RunSpec.create(spec, scenario=scenario, ship=ship.particulars, rudder=rudder, disturbance=disturbance)
     history: list[dict[str, Any]] = []
     ctrl: Controller
     if resume and out.exists():
         meta, _ = read_meta(out)
         history = list(meta["history"])
         ctrl = load_controller(out, ship=ship, rudder=rudder)
-        fresh = make_controller(spec, ship=ship, rudder=rudder)
-        if json.loads(json.dumps(json_clean(fresh.config(), True))) != meta["config"]:
+        if json.loads(json.dumps(json_clean(base.controller, True))) != meta["config"]:
             raise ConfigError(
                 "--controller",
                 spec,
@@ -75,21 +78,13 @@ def train_controller(
         if history and last.get("seed") != seed:
             raise ConfigError("--seed", seed, f"must equal the seed of the run being resumed ({last.get('seed')})")
     else:
-        ctrl = make_controller(spec, ship=ship, rudder=rudder)
+        ctrl = base.build_controller()
         if not hasattr(ctrl, "reset_on_simulate"):
             raise ConfigError("controller", spec, "is not a learning controller: nothing to train")
         ctrl.reset(np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1]))
     start = len(history)
     for k in range(start, episodes):
-        res = simulate(
-            ctrl,
-            scenario,
-            ship=ship,
-            rudder=rudder,
-            disturbance=disturbance,
-            seed=_episode_seed(seed, k),
-            reset_controller=False,
-        )
+        res = run(base.replace(seed=_episode_seed(seed, k)), engine, controller=ctrl, reset=False)
         legs = leg_metrics(res)
         row = {
             "episode": k,

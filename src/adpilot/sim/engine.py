@@ -230,8 +230,15 @@ def simulate_with(engine: str) -> Callable[..., SimResult]:
     return simulate_compiled if check_engine(engine) == "compiled" else simulate
 
 
-def run(spec: RunSpec, engine: str = "compiled", controller: Controller | None = None) -> SimResult:
-    """Run one spec. ``controller`` (built by ``spec.build_controller()``) may be passed to keep it afterwards."""
+def run(
+    spec: RunSpec, engine: str = "compiled", controller: Controller | None = None, reset: bool | None = None
+) -> SimResult:
+    """Run one spec.
+
+    ``controller`` (built by ``spec.build_controller()``) may be passed to keep it afterwards;
+    ``reset=False`` keeps what it learned (a further training episode). By default a controller is
+    reset with the seed's generator, except a saved one, which keeps its weights.
+    """
     plant = spec.plant()
     ctrl = controller if controller is not None else spec.build_controller(plant)
     return simulate_with(engine)(
@@ -243,7 +250,7 @@ def run(spec: RunSpec, engine: str = "compiled", controller: Controller | None =
         dt=spec.dt_s,
         integrator=spec.integrator,
         seed=spec.seed,
-        reset_controller=not spec.is_saved_controller,
+        reset_controller=(not spec.is_saved_controller) if reset is None else reset,
         config=spec.to_dict(),
     )
 
