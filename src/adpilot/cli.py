@@ -201,7 +201,9 @@ def _spec_from_args(args: argparse.Namespace):
         args.flags["controller.control_period_s"] = "--control-period"
         overrides["controller.control_period_s"] = args.control_period
     if args.controller.endswith(".npz") and args.control_period is not None:
-        raise ConfigError("--control-period", args.control_period, "a saved controller keeps the period it was trained with")
+        raise ConfigError(
+            "--control-period", args.control_period, "a saved controller keeps the period it was trained with"
+        )
     rudder = _rudder_flags(args, _rudder(args.rudder))
     data = {
         "controller": args.controller,
@@ -278,6 +280,23 @@ def cmd_train(args: argparse.Namespace) -> int:
         engine=args.engine,
     )
     print(f"trained {args.controller} for {len(hist)} episodes; saved to {args.out}")
+    return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``adpilot sweep``: a grid of runs × seeds into ``DIR/runs.sqlite``, then a summary."""
+    from .sweep import load_sweep, run_sweep, summarise
+
+    if args.dask is not None and not (args.dask == "local" or re.match(r"^(tcp|tls|inproc|ws|wss)://\S+$", args.dask)):
+        raise ConfigError("--dask", args.dask, "must be 'local' or a scheduler address such as tcp://host:8786")
+    plan = load_sweep(args.file)
+    s = run_sweep(plan, args.out, engine=args.engine, workers=args.workers, dask=args.dask, quiet=args.quiet)
+    files = summarise(plan, args.out)
+    st = ", ".join(f"{v} {k}" for k, v in sorted(s["status"].items())) or "none new"
+    print(
+        f"swept {plan.name}: {s['runs']} runs ({s['cached']} already stored, {s['ran']} run: {st}) in "
+        f"{s['elapsed_s']:.1f} s; wrote {Path(args.out) / 'runs.sqlite'}, " + ", ".join(files)
+    )
     return 0
 
 
@@ -532,6 +551,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="also run a saved controller (.npz from adpilot train), in the mode of its rudder",
     )
     s.set_defaults(func=cmd_reproduce, flags={})
+
+    s = sub.add_parser("sweep", help="run a grid of runs × seeds (process pool or Dask) into DIR/runs.sqlite")
+    s.add_argument("file", type=_path, metavar="FILE.toml", help="sweep file: [sweep] seeds, [base], [grid]")
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.add_argument(
+        "--workers",
+        type=_count(256),
+        default=os.cpu_count() or 1,
+        help="worker processes (default: all cores); results do not depend on it",
+    )
+    s.add_argument("--dask", metavar="local|ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
+    _engine_flag(s)
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_sweep, flags={})
 
     s = sub.add_parser("train", help="pre-train a learning controller over episodes and save it (.npz)")
     s.add_argument(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 import typing
 from typing import Any, TypeVar
@@ -110,6 +111,12 @@ def check_type(hint: Any, v: Any, where: str) -> Any:
     return v
 
 
+@functools.cache
+def _fields(cls: type) -> tuple[dict[str, Any], frozenset[str]]:
+    """Type hints and field names of a config dataclass (resolved once per class)."""
+    return typing.get_type_hints(cls), frozenset(f.name for f in dataclasses.fields(cls))
+
+
 def config_from_mapping(cls: type[T], data: Any, where: str) -> T:
     """Build ``cls`` from ``data``: unknown keys are an error; every value is checked against its type.
 
@@ -120,8 +127,7 @@ def config_from_mapping(cls: type[T], data: Any, where: str) -> T:
         return data
     if not isinstance(data, dict):
         raise ConfigError(where, data, f"must be a table of {cls.__name__} fields")
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    hints, names = _fields(cls)
     kwargs: dict[str, Any] = {}
     for k, v in data.items():
         if k not in names:

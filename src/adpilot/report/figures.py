@@ -17,7 +17,7 @@ import numpy as np
 
 from ..io import atomic_write_bytes
 
-__all__ = ["Band", "plot_bands", "plot_run", "save_figure"]
+__all__ = ["Band", "SweepCurve", "plot_bands", "plot_run", "plot_sweep", "save_figure"]
 
 _STYLE = {
     "figure.dpi": 100,
@@ -113,4 +113,58 @@ def plot_bands(
             ax2.set_ylabel("applied rudder δ [deg]")
         ax2.set_xlabel("time t [s]")
         ax2.legend(loc="best", frameon=False, fontsize=8)
+        save_figure(fig, path)
+
+
+@dataclass(frozen=True)
+class SweepCurve:
+    """One metric against one swept parameter: median and p10–p90 at each value (for plotting)."""
+
+    metric: str
+    label: str
+    x: Sequence
+    median: np.ndarray
+    p10: np.ndarray
+    p90: np.ndarray
+
+
+def plot_sweep(curves: Sequence[SweepCurve], parameter: str, path: str | Path, title: str) -> None:
+    """A grid of panels, one per metric, each with a median line and a p10–p90 band per curve.
+
+    Numeric parameter values go on a numeric axis (logarithmic when they span more than 50×); other
+    values (names, tables) on a categorical one, in the order given.
+    """
+    metrics = list(dict.fromkeys(c.metric for c in curves))
+    if not metrics:
+        return
+    xs = [x for c in curves for x in c.x]
+    numeric = all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs)
+    cats = list(dict.fromkeys(str(x) for x in xs))
+    ncol = min(4, len(metrics))
+    nrow = -(-len(metrics) // ncol)
+    with plt.rc_context(_STYLE):
+        fig, axes = plt.subplots(nrow, ncol, figsize=(3.4 * ncol, 2.6 * nrow), squeeze=False)
+        for ax, m in zip(axes.ravel(), metrics, strict=False):
+            for c in (c for c in curves if c.metric == m):
+                if numeric:
+                    x = np.array(c.x, dtype=float)
+                    order = np.argsort(x)
+                else:
+                    x = np.array([cats.index(str(v)) for v in c.x], dtype=float)
+                    order = np.argsort(x)
+                (line,) = ax.plot(x[order], c.median[order], marker="o", ms=3, lw=1.3, label=c.label)
+                ax.fill_between(x[order], c.p10[order], c.p90[order], color=line.get_color(), alpha=0.2, lw=0)
+            if numeric and min(xs) > 0 and max(xs) / min(xs) > 50:
+                ax.set_xscale("log")
+            if not numeric:
+                ax.set_xticks(range(len(cats)), cats, rotation=30, ha="right", fontsize=7)
+            ax.set_title(m, fontsize=9)
+            ax.set_xlabel(parameter, fontsize=8)
+        for ax in axes.ravel()[len(metrics) :]:
+            ax.set_visible(False)
+        handles, labels = axes.ravel()[0].get_legend_handles_labels()
+        if len(labels) <= 12:
+            fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), frameon=False, fontsize=8)
+        fig.suptitle(title)
+        fig.tight_layout(rect=(0, 0.06 if len(labels) <= 12 else 0, 1, 0.97))
         save_figure(fig, path)

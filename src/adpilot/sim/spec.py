@@ -25,6 +25,7 @@ of a base: the sweep's grid.
 from __future__ import annotations
 
 import copy
+import functools
 import hashlib
 import json
 import math
@@ -159,6 +160,25 @@ def apply_overrides(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str
             node = nxt
         node[parts[-1]] = copy.deepcopy(value)
     return out
+
+
+@functools.lru_cache(maxsize=64)
+def _plant(ship: ShipParticulars) -> ShipModel:
+    return ShipModel(ship)
+
+
+@functools.lru_cache(maxsize=64)
+def _template(controller_json: str, ship: ShipParticulars, rudder: RudderLimits):
+    """The controller built once per (table, ship, rudder); runs get deep copies (building parses the table)."""
+    plant = _plant(ship)
+    ctrl = json.loads(controller_json)
+    if "saved" in ctrl:
+        from ..control.saved import load_controller
+
+        return load_controller(ctrl["saved"], ship=plant, rudder=rudder)
+    from ..control.registry import controller_from_mapping
+
+    return controller_from_mapping(ctrl, plant, rudder)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -305,21 +325,19 @@ class RunSpec:
         """True for a controller loaded from a saved ``.npz`` (it keeps its weights: no reset)."""
         return "saved" in self.controller
 
+    def with_seed(self, seed: int) -> RunSpec:
+        """A copy with another seed (no other field changes, so nothing else is re-validated)."""
+        new = copy.copy(self)
+        object.__setattr__(new, "seed", check_seed(seed))
+        return new
+
     def plant(self) -> ShipModel:
         """The ship model."""
-        return ShipModel(self.ship)
+        return _plant(self.ship)
 
     def build_controller(self, plant: ShipModel | None = None):
-        """A fresh controller whose context comes from this spec's ship and rudder."""
-        plant = plant if plant is not None else self.plant()
-        ctrl = self.controller
-        if "saved" in ctrl:
-            from ..control.saved import load_controller
-
-            return load_controller(ctrl["saved"], ship=plant, rudder=self.rudder)
-        from ..control.registry import controller_from_mapping
-
-        return controller_from_mapping(ctrl, plant, self.rudder)
+        """A fresh controller whose context comes from this spec's ship and rudder (``plant`` is ignored)."""
+        return copy.deepcopy(_template(self.controller_json, self.ship, self.rudder))
 
     def to_dict(self) -> dict[str, Any]:
         """The full run mapping (TOML/JSON-ready); :meth:`from_dict` of it gives this spec back."""
