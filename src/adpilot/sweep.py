@@ -112,8 +112,6 @@ def _base_mapping(base: Any) -> tuple[dict[str, Any], dict[str, Any]]:
             )
         else:
             data[k] = v
-    if "controller" not in data:
-        raise ConfigError("base.controller", None, "missing: the sweep's base needs a controller")
     return data, overrides
 
 
@@ -182,6 +180,10 @@ def plan_from_mapping(data: Any, where: str = "sweep file") -> SweepPlan:
     n_points = math.prod(len(grid[k]) for k in keys) if keys else 1
     if n_points * len(seeds) > MAX_SWEEP_RUNS:
         raise ConfigError("grid", f"{n_points} points × {len(seeds)} seeds", f"at most {MAX_SWEEP_RUNS} runs per sweep")
+    if "controller" not in base:
+        if "controller" not in grid:
+            raise ConfigError("base.controller", None, "missing: the sweep needs a controller in [base] or [grid]")
+        base["controller"] = grid["controller"][0]  # each point sets its own
     resolved = apply_overrides(base, base_over)
     points = []
     for i, combo in enumerate(itertools.product(*(grid[k] for k in keys))):
