@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from adpilot.cli import main
-from adpilot.report.reproduce import PAPER_TABLE2
+from adpilot.paper import PAPER_TABLE2
 from adpilot.report.runs import TRACE_COLUMNS
 
 SIM_FAST = ["simulate", "--controller", "pid-fast", "--scenario", "turn-90", "--rudder", "fast"]

@@ -48,28 +48,51 @@ def test_temporaries_of_killed_writers_are_removed(tmp_path):
     assert clean_stale_tmp(tmp_path) == []
 
 
-def test_damaged_run_files_are_recomputed_not_trusted(tmp_path, capsys):
-    from adpilot.report.reproduce import Job, _run_path, run_jobs
+def test_damaged_stored_runs_are_recomputed_not_trusted(tmp_path, capsys):
+    import sqlite3
 
-    jobs = [Job("paper", "turn-90", "pid-paper", "pid-paper", "unlimited", key="k")]
-    first = run_jobs(jobs, [0, 1, 2], tmp_path)
+    from adpilot.paper import Cell
+    from adpilot.reproduce import load_results, reproduce
+
+    cells = [Cell("paper", "turn-90", "pid-paper", "pid-paper", "unlimited")]
+    reproduce(tmp_path, seeds=3, cells=cells, quiet=True)
+    from adpilot.paper import paper_plan
+
+    plan = paper_plan(3, cells)
+    first, _ = load_results(plan, tmp_path)
+    con = sqlite3.connect(tmp_path / "runs.sqlite")
+    keys = [k for (k,) in con.execute("SELECT run_key FROM traces ORDER BY run_key")]
+    blob = con.execute("SELECT npz FROM traces WHERE run_key = ?", (keys[0],)).fetchone()[0]
+    with con:
+        con.execute("UPDATE traces SET npz = ? WHERE run_key = ?", (blob[:100], keys[0]))  # truncated
+        raw = bytearray(con.execute("SELECT npz FROM traces WHERE run_key = ?", (keys[1],)).fetchone()[0])
+        raw[len(raw) // 2] ^= 0xFF  # a flipped byte in the compressed data
+        con.execute("UPDATE traces SET npz = ? WHERE run_key = ?", (bytes(raw), keys[1]))
+    con.close()
     capsys.readouterr()
-    paths = [_run_path(tmp_path, jobs[0], s) for s in (0, 1, 2)]
-    paths[0].write_bytes(paths[0].read_bytes()[:100])  # truncated
-    raw = bytearray(paths[1].read_bytes())
-    raw[len(raw) // 2] ^= 0xFF  # a flipped byte in the compressed data
-    paths[1].write_bytes(bytes(raw))
-    (paths[2].parent / f".{paths[2].name}.{_dead_pid()}.x.tmp").write_bytes(b"half")  # a killed writer's
-    again = run_jobs(jobs, [0, 1, 2], tmp_path)
+    reproduce(tmp_path, seeds=3, cells=cells)
     err = capsys.readouterr().err
-    assert "damaged run file(s) will be recomputed" in err
-    assert "removed 1 temporary file" in err
-    for a, b in zip(first[("paper", "turn-90", "pid-paper")], again[("paper", "turn-90", "pid-paper")]):
+    assert "2 damaged stored run(s) will be recomputed" in err
+    again, damaged = load_results(plan, tmp_path)
+    assert damaged == []
+    for a, b in zip(first[("paper", "turn-90", "pid-paper")], again[("paper", "turn-90", "pid-paper")], strict=True):
         np.testing.assert_array_equal(a["heading"], b["heading"])
         assert a["legs"][0]["settling_time_s"] == b["legs"][0]["settling_time_s"]
-    # and a third pass finds everything cached
-    run_jobs(jobs, [0, 1, 2], tmp_path)
-    assert "3 cached, 0 to simulate" in capsys.readouterr().err
+    reproduce(tmp_path, seeds=3, cells=cells)
+    assert "3 stored, 0 to run" in capsys.readouterr().err
+
+
+def _stored(out: Path) -> int:
+    import sqlite3
+
+    try:
+        con = sqlite3.connect(out / "runs.sqlite", timeout=5)
+        try:
+            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.OperationalError:
+        return 0
 
 
 def _children(pid: int) -> list[int]:
@@ -105,7 +128,7 @@ def test_killing_reproduce_leaves_no_orphaned_workers(tmp_path):
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             workers = [c for c in _children(proc.pid) if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
-            if len(workers) >= 2 and any((tmp_path / "r" / "runs").rglob("*.npz")):
+            if len(workers) >= 2 and (tmp_path / "r" / "runs.sqlite").exists() and _stored(tmp_path / "r") > 0:
                 break
             time.sleep(0.2)
         assert len(workers) >= 2, "the pool did not start"
@@ -119,7 +142,7 @@ def test_killing_reproduce_leaves_no_orphaned_workers(tmp_path):
         if proc.poll() is None:
             proc.kill()
     # what was finished before the kill is kept and is reused by the next run
-    assert any((tmp_path / "r" / "runs").rglob("*.npz"))
+    assert _stored(tmp_path / "r") >= 1
 
 
 def test_settle_bound_does_not_depend_on_the_tail_on_a_slow_ship():

@@ -242,8 +242,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``adpilot reproduce``: the paper, reproduced into a folder."""
-    from .report.reproduce import reproduce
+    from .reproduce import reproduce
 
+    if args.dask is not None and not (args.dask == "local" or re.match(r"^(tcp|tls|inproc|ws|wss)://\S+$", args.dask)):
+        raise ConfigError("--dask", args.dask, "must be 'local' or a scheduler address such as tcp://host:8786")
     summary = reproduce(
         args.out,
         seeds=args.seeds,
@@ -251,6 +253,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         workers=args.jobs,
         extra_controllers=tuple(args.controller or ()),
+        engine=args.engine,
+        dask=args.dask,
     )
     print(
         f"reproduced with {summary['seeds']} seeds in {summary['elapsed_s']:.1f} s into {args.out}: "
@@ -384,7 +388,7 @@ def _pair(s: str) -> tuple[float, float]:
 
 def _targets(spec: str) -> dict[str, float]:
     from .metrics import LEG_METRIC_NAMES
-    from .report.reproduce import PAPER_TABLE2
+    from .paper import PAPER_TABLE2
 
     if spec == "paper-pid":
         return dict(PAPER_TABLE2["pid"])
@@ -550,6 +554,8 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="also run a saved controller (.npz from adpilot train), in the mode of its rudder",
     )
+    s.add_argument("--dask", metavar="local|ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
+    _engine_flag(s)
     s.set_defaults(func=cmd_reproduce, flags={})
 
     s = sub.add_parser("sweep", help="run a grid of runs × seeds (process pool or Dask) into DIR/runs.sqlite")

@@ -69,10 +69,10 @@ CREATE INDEX IF NOT EXISTS runs_point ON runs(point);
 """
 
 
-def trace_to_bytes(result: Any) -> bytes:
-    """A run's trace as NPZ bytes (float64 arrays only)."""
+def trace_to_bytes(result: Any, stride: int = 1) -> bytes:
+    """A run's trace (every ``stride``-th sample) as NPZ bytes (float64 arrays only)."""
     buf = io.BytesIO()
-    np.savez_compressed(buf, **{k: np.asarray(getattr(result, k), dtype=float) for k in TRACE_ARRAYS})
+    np.savez_compressed(buf, **{k: np.asarray(getattr(result, k), dtype=float)[::stride] for k in TRACE_ARRAYS})
     return buf.getvalue()
 
 
@@ -177,6 +177,20 @@ class RunStore:
             cur.execute("ROLLBACK")
             raise
         return True
+
+    def delete(self, keys: Iterable[str]) -> int:
+        """Remove runs (with their legs and traces) in one transaction, e.g. damaged ones to recompute."""
+        keys = list(keys)
+        cur = self.db.cursor()
+        cur.execute("BEGIN IMMEDIATE")
+        try:
+            for table in ("traces", "legs", "runs"):
+                cur.executemany(f"DELETE FROM {table} WHERE run_key = ?", [(k,) for k in keys])
+            cur.execute("COMMIT")
+        except BaseException:
+            cur.execute("ROLLBACK")
+            raise
+        return len(keys)
 
     # -- reading ----------------------------------------------------------------------------------
     def done_keys(self) -> set[str]:

@@ -57,11 +57,15 @@ _MERGED = ("ship", "rudder", "disturbance", "simulation")
 
 @dataclass(frozen=True)
 class SweepPoint:
-    """One grid point: its index, the swept values (dotted key → value) and its spec (seed 0)."""
+    """One grid point: its index, the swept values (dotted key → value) and its spec (seed 0).
+
+    ``trace_stride`` > 0 stores each run's trace, every ``trace_stride``-th sample (0: metrics only).
+    """
 
     index: int
     params: dict[str, Any]
     spec: RunSpec
+    trace_stride: int = 0
 
 
 @dataclass(frozen=True)
@@ -195,7 +199,7 @@ def plan_from_mapping(data: Any, where: str = "sweep file") -> SweepPlan:
             raise ConfigError(
                 exc.field, exc.value, f"{exc.allowed} (grid point {i}: {at})" if at else exc.allowed
             ) from None
-        points.append(SweepPoint(i, params, spec.with_seed(0)))
+        points.append(SweepPoint(i, params, spec.with_seed(0), 1 if traces else 0))
     return SweepPlan(name.strip(), seeds, tuple(points), keys, float(band), traces)
 
 
@@ -211,10 +215,10 @@ def load_sweep(path: str | Path) -> SweepPlan:
 # ---------------------------------------------------------------------------------------------
 
 
-def _one(item: tuple[str, int, str, RunSpec], engine: str, band: float, traces: bool) -> tuple[dict, list, Any]:
+def _one(item: tuple[str, int, str, RunSpec, int], engine: str, band: float) -> tuple[dict, list, Any]:
     from .sim import run
 
-    key, point, params_json, spec = item
+    key, point, params_json, spec, stride = item
     t0 = time.perf_counter()
     row = {
         "run_key": key,
@@ -241,12 +245,12 @@ def _one(item: tuple[str, int, str, RunSpec], engine: str, band: float, traces: 
         events=list(res.events),
     )
     legs = [{k: v for k, v in leg.items() if k != "reasons"} for leg in legs]
-    return row, legs, (trace_to_bytes(res) if traces else None)
+    return row, legs, (trace_to_bytes(res, stride) if stride > 0 else None)
 
 
-def execute_runs(items: Sequence[tuple[str, int, str, RunSpec]], engine: str, band: float, traces: bool) -> list:
+def execute_runs(items: Sequence[tuple[str, int, str, RunSpec, int]], engine: str, band: float) -> list:
     """Run a chunk of sweep items; picklable, so pool and Dask workers call it."""
-    return [_one(it, engine, band, traces) for it in items]
+    return [_one(it, engine, band) for it in items]
 
 
 def _chunks(items: list, n_workers: int) -> list[list]:
@@ -352,7 +356,8 @@ def run_sweep(
         for p, spec in plan.runs():
             key = spec.key()
             if key not in done:
-                items.append((key, p.index, json.dumps(json_clean(p.params, True), sort_keys=True), spec))
+                params_json = json.dumps(json_clean(p.params, True), sort_keys=True)
+                items.append((key, p.index, params_json, spec, p.trace_stride))
         n_cached = plan.n_runs - len(items)
         stored = 0
         status: dict[str, int] = {}
@@ -380,7 +385,7 @@ def run_sweep(
                 if bar is not None:
                     bar.update(1)
 
-        fn = partial(execute_runs, engine=engine, band=plan.settling_band, traces=plan.traces)
+        fn = partial(execute_runs, engine=engine, band=plan.settling_band)
         try:
             if items:
                 if dask:

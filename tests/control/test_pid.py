@@ -9,7 +9,7 @@ from adpilot.control.base import Observation
 from adpilot.disturbance import DISTURBANCE_PRESETS
 from adpilot.errors import ConfigError
 from adpilot.metrics import leg_metrics
-from adpilot.report.reproduce import PAPER_TABLE2
+from adpilot.paper import PAPER_TABLE2
 from adpilot.scenarios import SCENARIOS
 from adpilot.ship import ShipModel, ShipParticulars
 from adpilot.simulate import simulate

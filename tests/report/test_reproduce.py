@@ -4,7 +4,8 @@ import json
 import pytest
 
 from adpilot.cli import main
-from adpilot.report.reproduce import PAPER_TABLE2, TABLE_COLUMNS
+from adpilot.paper import PAPER_TABLE2
+from adpilot.report.reproduce import TABLE_COLUMNS
 
 
 @pytest.fixture(scope="module")
@@ -45,14 +46,21 @@ def test_files_and_columns(quick):
     assert head[:2] == ["t_s", "reference_deg"] and "pid-paper_heading_median_deg" in head
 
 
-def test_resume_uses_cache_and_gives_identical_tables(quick, capsys):
+def test_resume_uses_the_store_and_gives_identical_tables(quick, capsys):
+    import sqlite3
+
     before = (quick / "table2.csv").read_text()
-    runs = sorted((quick / "runs").rglob("*.npz"))
-    victim = runs[0]
-    victim.write_bytes(b"garbage")  # a damaged cache entry is recomputed, not trusted
+    con = sqlite3.connect(quick / "runs.sqlite")
+    n = con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    victim = con.execute("SELECT run_key FROM traces LIMIT 1").fetchone()[0]
+    with con:
+        con.execute("UPDATE traces SET npz = ? WHERE run_key = ?", (b"garbage", victim))  # damaged: recomputed
+    con.close()
     assert main(["reproduce", "--out", str(quick), "--quick", "--jobs", "1"]) == 0
     err = capsys.readouterr().err
-    assert f"{len(runs)} runs: {len(runs) - 1} cached, 1 to simulate" in err
+    assert f"reproduce: {n} runs (" in err and f"{n} stored, 0 to run" in err
+    assert "1 damaged stored run(s) will be recomputed" in err
+    assert f"{n - 1} stored, 1 to run" in err
     assert (quick / "table2.csv").read_text() == before
     assert json.loads((quick / "summary.json").read_text())["seeds"] == 3
 
@@ -101,7 +109,8 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
     from adpilot.actuator import rudder_preset
     from adpilot.control import make_controller
     from adpilot.control.saved import save_controller
-    from adpilot.report.reproduce import Job, reproduce
+    from adpilot.paper import Cell as Job
+    from adpilot.reproduce import reproduce
     from adpilot.ship import ShipModel
 
     f = tmp_path / "mine.npz"
@@ -115,13 +124,13 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
         tmp_path / "a",
         seeds=2,
         quiet=True,
-        jobs=[*jobs, Job("realistic", "turn-90-long", "mine (saved)", str(f), "fast")],
+        cells=[*jobs, Job("realistic", "turn-90-long", "mine (saved)", str(f), "fast")],
     )
     rows = read_table(tmp_path / "a")
     assert any(r["controller"] == "mine (saved)" for r in rows)
     # results do not depend on the number of worker processes
-    reproduce(tmp_path / "b", seeds=2, quiet=True, workers=2, jobs=jobs)
-    reproduce(tmp_path / "c", seeds=2, quiet=True, workers=1, jobs=jobs)
+    reproduce(tmp_path / "b", seeds=2, quiet=True, workers=2, cells=jobs)
+    reproduce(tmp_path / "c", seeds=2, quiet=True, workers=1, cells=jobs)
     assert (tmp_path / "b" / "table2.csv").read_text() == (tmp_path / "c" / "table2.csv").read_text()
     assert s1["seeds"] == 2
 
@@ -129,9 +138,9 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
 def test_extra_controllers_from_files_and_bad_ones(tmp_path, capsys):
     p = tmp_path / "my pid.toml"
     p.write_text('[controller]\ntype = "pid"\nname = "mine"\nkp = 2.0\nkd = 40.0\ncontrol_period_s = 0.05\n')
-    from adpilot.report.reproduce import default_jobs
+    from adpilot.paper import default_cells
 
-    jobs = [j for j in default_jobs((str(p),)) if "preset" in j.label]
+    jobs = [j for j in default_cells((str(p),)) if "preset" in j.label]
     assert {j.scenario for j in jobs} == {"turn-90-long", "narrow-river-long"}
     assert main(["reproduce", "--out", str(tmp_path / "o"), "--quick", "--controller", str(tmp_path / "nope.npz")]) == 2
     assert "file not found" in capsys.readouterr().err
