@@ -138,7 +138,12 @@ def test_failed_and_diverged_runs_are_recorded_and_do_not_stop_the_sweep(tmp_pat
     assert rows[0][0] == "diverged" and rows[0][1].startswith("diverged at t =")
     assert ("failed", "RuntimeError: boom") in rows
     # a failed run has no legs; it is retried by nothing (the store says why it failed)
-    assert con.execute("SELECT COUNT(*) FROM legs WHERE run_key IN (SELECT run_key FROM runs WHERE status='failed')").fetchone()[0] == 0
+    assert (
+        con.execute(
+            "SELECT COUNT(*) FROM legs WHERE run_key IN (SELECT run_key FROM runs WHERE status='failed')"
+        ).fetchone()[0]
+        == 0
+    )
 
 
 BAD = {
@@ -152,17 +157,49 @@ BAD = {
     "no-controller": ("[sweep]\nseeds = 2\n[base]\nscenario = 'turn-90'\n", "base.controller"),
     "base-typo": ("[sweep]\nseeds = 2\n[base]\ncontroler = 'pid-fast'\n", "base.controler"),
     "bad-table": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grids]\n", "grids"),
-    "grid-not-list": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.speed_mps' = 9.0\n", "grid.ship.speed_mps"),
-    "grid-empty": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.speed_mps' = []\n", "grid.ship.speed_mps"),
-    "grid-unquoted": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\nship.speed_mps = [9.0]\n", "grid.ship"),
-    "grid-unknown-root": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'shp.speed_mps' = [9.0]\n", "grid.shp.speed_mps"),
-    "grid-unknown-leaf": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.sped_mps' = [9.0]\n", "ship.sped_mps"),
-    "grid-bad-value": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.speed_mps' = [9.0, -1.0]\n", "grid point 1"),
-    "grid-bad-type": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'controller.kp' = ['big']\n", "controller.kp"),
-    "grid-through-scalar": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'controller.kp.x' = [1]\n", "controller.kp.x"),
+    "grid-not-list": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.speed_mps' = 9.0\n",
+        "grid.ship.speed_mps",
+    ),
+    "grid-empty": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.speed_mps' = []\n",
+        "grid.ship.speed_mps",
+    ),
+    "grid-unquoted": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\nship.speed_mps = [9.0]\n",
+        "grid.ship",
+    ),
+    "grid-unknown-root": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'shp.speed_mps' = [9.0]\n",
+        "grid.shp.speed_mps",
+    ),
+    "grid-unknown-leaf": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.sped_mps' = [9.0]\n",
+        "ship.sped_mps",
+    ),
+    "grid-bad-value": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'ship.speed_mps' = [9.0, -1.0]\n",
+        "grid point 1",
+    ),
+    "grid-bad-type": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'controller.kp' = ['big']\n",
+        "controller.kp",
+    ),
+    "grid-through-scalar": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\n'controller.kp.x' = [1]\n",
+        "controller.kp.x",
+    ),
     "grid-seed": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\nseed = [1, 2]\n", "grid.seed"),
-    "grid-bad-controller": ("[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\ncontroller = ['pid-fats']\n", "controller"),
-    "too-many": ("[sweep]\nseeds = 100000\n[base]\ncontroller = 'pid-fast'\n[grid]\n'controller.kp' = [" + ", ".join(["1.0"] * 11) + "]\n", "at most"),
+    "grid-bad-controller": (
+        "[sweep]\nseeds = 2\n[base]\ncontroller = 'pid-fast'\n[grid]\ncontroller = ['pid-fats']\n",
+        "controller",
+    ),
+    "too-many": (
+        "[sweep]\nseeds = 100000\n[base]\ncontroller = 'pid-fast'\n[grid]\n'controller.kp' = ["
+        + ", ".join(["1.0"] * 11)
+        + "]\n",
+        "at most",
+    ),
     "not-toml": ("[sweep\nseeds = 2\n", "sweep file"),
     "band": ("[sweep]\nseeds = 2\nsettling_band = 2\n[base]\ncontroller = 'pid-fast'\n", "sweep.settling_band"),
 }

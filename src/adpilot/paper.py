@@ -171,9 +171,7 @@ FIGURE_DT_S = 0.1
 
 
 def _drawn(cell: Cell) -> bool:
-    return any(
-        cell.scenario == scen.get(cell.mode) and cell.label in labels for scen, labels, _ in FIGURES.values()
-    )
+    return any(cell.scenario == scen.get(cell.mode) and cell.label in labels for scen, labels, _ in FIGURES.values())
 
 
 def paper_plan(seeds: int, cells: list[Cell]):
@@ -262,4 +260,3 @@ def compute_bounds(out: Path, scenarios: tuple[str, ...], rudder: str, quiet: bo
         bounds[sc] = legs
     atomic_write_text(path, json.dumps(json_clean({"key": key, "bounds": bounds}, True)) + "\n")
     return bounds
-

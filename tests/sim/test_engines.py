@@ -101,7 +101,9 @@ def test_exploration_draws_the_same_stream_on_both_engines():
     )
     a, b = run(spec, "python"), run(spec, "compiled")
     _close(a.states, b.states)
-    assert not np.array_equal(a.states, run(spec.replace(**{"controller.agent.exploration_std.initial": 0.0}), "python").states)
+    assert not np.array_equal(
+        a.states, run(spec.replace(**{"controller.agent.exploration_std.initial": 0.0}), "python").states
+    )
 
 
 def test_rk4_integrator_matches():

@@ -130,8 +130,6 @@ class ADHDPConfig:
         ``initial`` of the default schedule is 0 (none, paper).
     q_limit, weight_limit : float
         |Q| or any |w| beyond these (or non-finite) is divergence.
-    period : float
-        Time per step for the schedules (control period in s; 1 for step counting).
     """
 
     critic_hidden: tuple[int, ...] = (6,)
@@ -153,7 +151,6 @@ class ADHDPConfig:
     exploration_std: Schedule = field(default_factory=lambda: Schedule(0.0, 0.0))
     q_limit: float = 1e6
     weight_limit: float = 1e6
-    period: float = 1.0
 
     def __post_init__(self) -> None:
         p = "adhdp."
@@ -183,7 +180,6 @@ class ADHDPConfig:
             check_nonnegative(p + name, getattr(self, name))
         check_finite_positive(p + "q_limit", self.q_limit)
         check_finite_positive(p + "weight_limit", self.weight_limit)
-        check_finite_positive(p + "period", self.period)
         for name in ("critic_bias", "actor_bias"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(p + name, getattr(self, name), "must be true or false")
@@ -197,6 +193,9 @@ class ADHDPConfig:
         """Build from a mapping (unknown keys rejected)."""
         if isinstance(data, dict):
             data = dict(data)
+            # files written before the period moved to the agent's constructor (saved format 2)
+            # carry the copy of the control period that the heading controller always overwrote
+            data.pop("period", None)
             for k in ("critic_lr", "actor_lr", "exploration_std"):
                 if k in data and isinstance(data[k], dict):
                     data[k] = config_from_mapping(Schedule, data[k], f"{where}.{k}")
@@ -330,11 +329,13 @@ class ADHDPAgent:
 
     Call :meth:`act` with a state to get an action in (−1, 1)^m, and :meth:`learn` with each
     transition (x(t−1), u(t−1), γ(t), x(t)). The agent owns one generator (exploration), given at
-    :meth:`reset`.
+    :meth:`reset`. ``period`` is the time one step advances the schedules (the control period in s
+    for a plant; 1 to count steps): it belongs to the loop, not to the configuration.
     """
 
-    def __init__(self, config: ADHDPConfig, n_state: int, n_action: int) -> None:
+    def __init__(self, config: ADHDPConfig, n_state: int, n_action: int, period: float = 1.0) -> None:
         self.cfg = config
+        self.period = check_finite_positive("period", period)
         self.n_state = int(n_state)
         self.n_action = int(n_action)
         self.critic: Params = {}
@@ -399,7 +400,7 @@ class ADHDPAgent:
         ``terminal`` marks a failure at x: the TD target is then γ alone.
         """
         c = self.cfg
-        self.time += c.period
+        self.time += self.period
         if self.diverged:
             nan = math.nan
             return {

@@ -109,10 +109,7 @@ class ADHDPController(Controller):
         super().__init__(context)
         self.cfg = config
         self.name = config.name
-        agent_cfg = config.agent
-        if agent_cfg.period != context.control_period_s:
-            agent_cfg = ADHDPConfig.from_dict({**agent_cfg.to_dict(), "period": context.control_period_s})
-        self.agent = ADHDPAgent(agent_cfg, 2, 1)
+        self.agent = ADHDPAgent(config.agent, 2, 1, period=context.control_period_s)
         self.reset_on_simulate = True
         self.warm_start_rms = math.nan  # weights exist after reset(rng) (the warm start runs once per reset)
 

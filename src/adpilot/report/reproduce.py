@@ -231,8 +231,6 @@ def _band(label: str, t: np.ndarray, curves: np.ndarray, stride: int) -> Band:
     )
 
 
-
-
 def _bound_curve(scenario, legs: list[dict], t: np.ndarray) -> np.ndarray:
     """The bound's optimal heading [deg] on ``t``, leg by leg (each from rest at the previous set-point)."""
     out = np.full(t.size, np.nan)
@@ -307,4 +305,3 @@ def write_figures(
             write_csv(out / f"{stem}.csv", header, zip(*[cols[h] for h in header], strict=True))
             written += [f"{stem}.png", f"{stem}.csv"]
     return written
-

@@ -749,7 +749,7 @@ def pack(controller: Any) -> dict[str, Any]:
             max_norm=c.weight_max_norm,
             q_limit=c.q_limit,
             w_limit=c.weight_limit,
-            period=c.period,
+            period=agent.period,
             e_scale=adhdp.cfg.input_scale[0],
             edot_scale=adhdp.cfg.input_scale[1],
             rudder_scale=adhdp.rudder_scale,
