@@ -1,33 +1,60 @@
-"""Benchmarks: each prints our time, a baseline measured in the same run, and the ratio.
+"""Benchmarks: one table, each row our time against a baseline measured in the same run, and the ratio.
 
-Run with ``make bench`` (or ``python benchmarks/run.py``). Nothing here is a unit test: the
-numbers depend on the machine; the ratios are what to compare across changes.
+Run with ``make bench`` (or ``python benchmarks/run.py [--fast]``). Nothing here is a unit test: the
+numbers depend on the machine (and on what else runs on it); the ratios are what to compare.
 
-1. ``simulate`` (scalar ZOH loop) vs a straightforward NumPy loop (``x = Φ @ x + Γ δ`` per step)
-   with the same PID and rudder — steps per second.
-2. The actor warm start, batched (ours) vs one sample at a time through the same pure functions.
-3. A time-optimal bound (LP + bisection) vs a single LP of the same size (the bisection's cost).
+Rows (targets from issue 8, reported, not asserted):
+
+1. one S2 (narrow-river) episode, the parallel method learning every 0.01 s: the compiled engine vs
+   the naive per-step NumPy port of ``benchmarks/naive_parallel.py`` (target ≥ 250×); with and
+   without the controller's reset (the warm start's Adam fit runs in every reset);
+2. the same episode on the reference engine (the readable loop);
+3. 1000 seeds × S2 with the default ``parallel``, batched on both cores (target ≤ 2 s), against the
+   reference engine (timed on 20 seeds, scaled to 1000);
+4. ``reproduce`` with 20 seeds, both modes (target ≤ 30 s), against the reference engine on 3 seeds
+   (scaled to 20); the time-optimal bounds (LP, cached in bounds.json) are timed apart;
+5. the first episode in a fresh process, numba cache cold and warm (target ≤ 1.5 s warm), against a
+   fresh process on the reference engine;
+6. peak memory (max RSS) of the 1000-seed batch against a process that only imports adpilot;
+7. sweep throughput with 2 Dask workers against 1 (target ≥ 1.8×).
 """
 
 from __future__ import annotations
 
-import math
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
-from adpilot.actuator import actuator_step, rudder_preset
-from adpilot.control import make_controller
-from adpilot.control.base import Observation, wrap_angle
-from adpilot.control.networks import mlp_backward, mlp_forward, mlp_init
-from adpilot.disturbance import DISTURBANCE_PRESETS
-from adpilot.integrate import zoh_discretise
-from adpilot.scenarios import SCENARIOS
-from adpilot.ship import ShipModel
-from adpilot.simulate import simulate
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from naive_parallel import naive_parallel_episode  # noqa: E402
+
+from adpilot.sim import RunSpec, run, run_batch  # noqa: E402
+from adpilot.sim.engine import simulate_compiled  # noqa: E402
+from adpilot.sim.plant import spawn_generators  # noqa: E402
+
+ROWS: list[tuple[str, str, str, float, str, str]] = []
 
 
-def best_of(f, n=3):
+def row(name: str, ours_s: float, base_s: float, baseline: str, target: str = "", met: bool | None = None) -> None:
+    ratio = base_s / ours_s
+    ROWS.append((name, _t(ours_s), f"{_t(base_s)} ({baseline})", ratio, target, "" if met is None else ("yes" if met else "NO")))
+    print(f"  {name}: {_t(ours_s)} vs {_t(base_s)} → {ratio:,.1f}×", file=sys.stderr, flush=True)
+
+
+def _t(s: float) -> str:
+    return f"{s * 1e3:.1f} ms" if s < 1 else f"{s:.2f} s"
+
+
+def best_of(f, n: int = 3) -> float:
     ts = []
     for _ in range(n):
         t0 = time.perf_counter()
@@ -36,88 +63,160 @@ def best_of(f, n=3):
     return min(ts)
 
 
-def naive_simulate(ship, ctrl, scenario, rudder, dt):
-    """The obvious implementation: NumPy matrices every step, the same controller and actuator."""
-    Phi, G = zoh_discretise(ship.A, ship.B, dt)
-    n = round(scenario.duration_s / dt)
-    x = np.zeros(3)
-    d = 0.0
-    ref = scenario.setpoints[0][1]
-    m = round(ctrl.context.control_period_s / dt)
-    ctrl.reset(np.random.default_rng(0))
-    cmd = 0.0
-    out = np.empty((n + 1, 3))
-    out[0] = x
-    for k in range(n):
-        if k % m == 0:
-            e = wrap_angle(ref - x[2])
-            cmd = ctrl.act(Observation(k * dt, x[2], x[1], x[0], ref, 0.0, e, -x[1]))
-        d = actuator_step(d, cmd, dt, rudder.max_angle_rad, rudder.max_rate_radps, 0.0)
-        x = Phi @ x + G * d
-        out[k + 1] = x
-    return out
+def _py(code: str, env: dict | None = None) -> tuple[float, dict]:
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env={**os.environ, **(env or {})})
+    dt = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise RuntimeError(p.stderr)
+    return dt, json.loads(p.stdout.strip().splitlines()[-1]) if p.stdout.strip() else {}
 
 
-def bench_simulate():
-    ship, fast = ShipModel(), rudder_preset("fast")
-    sc = SCENARIOS["turn-90-long"]
-    dt = 0.01
-    steps = round(sc.duration_s / dt)
-    ours = best_of(
-        lambda: simulate(
-            make_controller("pid-fast", rudder=fast), sc, rudder=fast, disturbance=DISTURBANCE_PRESETS["none"], dt=dt
-        )
+def bench_episode() -> None:
+    spec = RunSpec.create("parallel", scenario="narrow-river", **{"controller.control_period_s": 0.01})
+    run(spec)  # compile / load the cache
+    plant = spec.plant()
+    # the naive port, from the same weights and noise
+    ctrl = spec.build_controller()
+    rng_noise, rng_ctrl = spawn_generators(spec.seed, 2)
+    ctrl.reset(rng_ctrl)
+    n = round(spec.scenario.duration_s / spec.dt_s)
+    w = spec.disturbance.sample(rng_noise, n, spec.dt_s)
+    ref = run(spec, "compiled")
+    states = naive_parallel_episode(ctrl, spec.scenario, plant, spec.rudder, spec.dt_s, w)
+    # learning every 0.01 s amplifies one-ulp differences (NumPy's tanh and BLAS sums against the C
+    # library's and ordered sums) after ~6 s; before that the port and adpilot must agree
+    k5 = round(5.0 / spec.dt_s)
+    err = float(np.max(np.abs(states[:k5, 2] - ref.heading[:k5])))
+    assert err < 1e-8, f"the naive port disagrees with adpilot ({err:.3g} rad in the first 5 s)"
+    t_naive = best_of(lambda: naive_parallel_episode(ctrl, spec.scenario, plant, spec.rudder, spec.dt_s, w), 2)
+    t_full = best_of(lambda: run(spec, "compiled"), 5)
+    c2 = spec.build_controller()
+    c2.reset(np.random.default_rng(0))
+    c2.reset_on_simulate = False
+
+    def kernel_only():
+        simulate_compiled(c2, spec.scenario, ship=plant, rudder=spec.rudder, dt=spec.dt_s, reset_controller=False)
+
+    t_kernel = best_of(kernel_only, 5)
+    t_ref = best_of(lambda: run(spec, "python"), 2)
+    row("S2 episode, parallel learning every 0.01 s (with reset + warm start)", t_full, t_naive, "naive NumPy port",
+        "≥ 250×", t_naive / t_full >= 250)
+    row("  the same, episode only (no reset)", t_kernel, t_naive, "naive NumPy port", "≥ 250×", t_naive / t_kernel >= 250)
+    row("  the same on the reference engine", t_full, t_ref, "reference engine")
+    print(f"  ({n / t_kernel:,.0f} steps/s compiled, {n / t_naive:,.0f} naive; max |Δψ| over the first 5 s {err:.1e} rad)", file=sys.stderr)
+
+
+def bench_batch(n_runs: int) -> None:
+    base = RunSpec.create("parallel", scenario="narrow-river")
+    specs = [base.with_seed(s) for s in range(n_runs)]
+    run_batch(specs[:4], threads=2)
+    t0 = time.perf_counter()
+    run_batch(specs, threads=2)
+    t = time.perf_counter() - t0
+    k = 20
+    t0 = time.perf_counter()
+    for s in specs[:k]:
+        run(s, "python")
+    t_ref = (time.perf_counter() - t0) * n_runs / k
+    row(f"{n_runs} seeds × S2, default parallel, 2 threads", t, t_ref, f"reference engine, {k} runs × {n_runs // k}",
+        "≤ 2 s" if n_runs == 1000 else "", t <= 2.0 if n_runs == 1000 else None)
+
+
+def bench_reproduce(seeds: int) -> None:
+    from adpilot.reproduce import reproduce
+
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        reproduce(Path(d) / "c", seeds=seeds, quiet=True, workers=2)
+        t_all = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        reproduce(Path(d) / "c", seeds=seeds, quiet=True, workers=2)  # everything stored: tables and figures
+        t_report = time.perf_counter() - t0
+        bounds = Path(d) / "c" / "bounds.json"
+        os.replace(bounds, Path(d) / "bounds.json")
+        t0 = time.perf_counter()
+        reproduce(Path(d) / "c", seeds=seeds, quiet=True, workers=2)
+        t_bounds = time.perf_counter() - t0 - t_report
+        t0 = time.perf_counter()
+        reproduce(Path(d) / "p", seeds=3, quiet=True, workers=2, engine="python")
+        t_py = (time.perf_counter() - t0 - t_bounds) * seeds / 3 + t_bounds
+    row(f"reproduce, {seeds} seeds, both modes, 2 workers (bounds {t_bounds:.1f} s of it)", t_all, t_py,
+        "reference engine, 3 seeds scaled", "≤ 30 s", t_all <= 30.0)
+    row("  reproduce again (all stored: tables + figures only)", t_report, t_all, "first reproduce")
+
+
+def bench_fresh_process() -> None:
+    code = (
+        "import time, json; t0 = time.perf_counter()\n"
+        "from adpilot.sim import RunSpec, run\n"
+        "run(RunSpec.create('parallel', scenario='narrow-river'), '{engine}')\n"
+        "print(json.dumps({{'t': time.perf_counter() - t0}}))"
     )
-    base = best_of(lambda: naive_simulate(ship, make_controller("pid-fast", rudder=fast), sc, fast, dt))
-    a = simulate(
-        make_controller("pid-fast", rudder=fast), sc, rudder=fast, disturbance=DISTURBANCE_PRESETS["none"], dt=dt
-    ).states
-    b = naive_simulate(ship, make_controller("pid-fast", rudder=fast), sc, fast, dt)
-    assert np.allclose(a, b, atol=1e-9), "the two implementations disagree"
-    print(
-        f"simulate: {steps / ours:,.0f} steps/s; naive NumPy loop {steps / base:,.0f} steps/s; "
-        f"speed-up x{base / ours:.2f}"
+    with tempfile.TemporaryDirectory() as cache:
+        env = {"NUMBA_CACHE_DIR": cache}
+        cold, _ = _py(code.format(engine="compiled"), env)
+        warm, _ = _py(code.format(engine="compiled"), env)
+    ref, _ = _py(code.format(engine="python"))
+    row("first S2 episode in a fresh process, numba cache cold", cold, ref, "fresh process, reference engine")
+    row("first S2 episode in a fresh process, numba cache warm", warm, ref, "fresh process, reference engine",
+        "≤ 1.5 s", warm <= 1.5)
+
+
+def bench_memory(n_runs: int) -> None:
+    code = (
+        "import json, resource\n"
+        "from adpilot.sim import RunSpec, run_batch\n"
+        "{body}\n"
+        "print(json.dumps({{'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}}))"
     )
+    body = f"b = RunSpec.create('parallel', scenario='narrow-river'); r = run_batch([b.with_seed(s) for s in range({n_runs})], threads=2)"
+    _, a = _py(code.format(body=body))
+    _, b = _py(code.format(body="pass"))
+    ROWS.append((f"peak memory, {n_runs} × S2 results held", f"{a['rss'] / 1024:.0f} MB", f"{b['rss'] / 1024:.0f} MB (import only)",
+                 a["rss"] / b["rss"], "", ""))
+    print(f"  memory: {a['rss'] / 1024:.0f} MB vs {b['rss'] / 1024:.0f} MB", file=sys.stderr)
 
 
-def bench_warm_start():
-    rng = np.random.default_rng(0)
-    p = mlp_init(rng, (2, 6, 1), bias=False, init_range=0.3)
-    X = rng.uniform(-1, 1, (256, 2))
-    Y = np.clip(X @ np.array([0.8, 0.5]), -0.9, 0.9)[:, None]
+def bench_dask(n_runs: int) -> None:
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        print("  (dask not installed: sweep row skipped)", file=sys.stderr)
+        return
+    from adpilot.sweep import plan_from_mapping, run_sweep
 
-    def batched():
-        u, acts = mlp_forward(p, X, "bipolar")
-        mlp_backward(p, acts, u - Y, "bipolar")
-
-    def one_by_one():
-        for x, y in zip(X, Y, strict=True):
-            u, acts = mlp_forward(p, x, "bipolar")
-            mlp_backward(p, acts, u - y, "bipolar")
-
-    ours = best_of(lambda: [batched() for _ in range(50)])
-    base = best_of(lambda: [one_by_one() for _ in range(50)])
-    print(
-        f"warm-start gradient (256 samples): batched {ours / 50 * 1e3:.3f} ms; one by one "
-        f"{base / 50 * 1e3:.3f} ms; speed-up x{base / ours:.1f}"
+    plan = plan_from_mapping(
+        {"sweep": {"seeds": n_runs}, "base": {"controller": "parallel", "scenario": "narrow-river"}, "grid": {}}
     )
+    rates = {}
+    for w in (1, 2):
+        stamps: list[float] = []
+        with tempfile.TemporaryDirectory() as d:
+            run_sweep(plan, d, workers=w, dask="local", quiet=True, on_stored=lambda _: stamps.append(time.perf_counter()))
+        k = len(stamps) // 5  # throughput once the cluster runs (the first results include worker start-up)
+        rates[w] = (stamps[-1] - stamps[k]) / (len(stamps) - 1 - k)
+    row(f"sweep throughput, 2 Dask workers ({1 / rates[2]:.0f} runs/s)", rates[2], rates[1], "1 Dask worker",
+        "≥ 1.8×", rates[1] / rates[2] >= 1.8)
 
 
-def bench_bound():
-    from adpilot.bound import _Problem, min_time_first_reach
-
-    ship = ShipModel()
-    a, r = math.radians(35), math.radians(7)
-    t_all = best_of(lambda: min_time_first_reach(ship.A, ship.B, 0.0, math.radians(90), a, r), n=1)
-    p = _Problem(ship.A, ship.B, np.zeros(3), math.radians(90), a, r, 0.25)
-    t_one = best_of(lambda: p.solve(203, 0.25, "first-reach"), n=3)
-    print(
-        f"bound (first reach, fast rudder): {t_all:.2f} s; one LP of the final size {t_one:.3f} s; "
-        f"bisection costs x{t_all / t_one:.1f} one LP"
-    )
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fast", action="store_true", help="smaller sizes (a smoke run of the benchmarks)")
+    a = ap.parse_args()
+    print(f"adpilot benchmarks on {os.cpu_count()} core(s); this takes a few minutes", file=sys.stderr)
+    bench_episode()
+    bench_batch(100 if a.fast else 1000)
+    bench_fresh_process()
+    bench_memory(100 if a.fast else 1000)
+    bench_dask(60 if a.fast else 300)
+    bench_reproduce(3 if a.fast else 20)
+    w = max(len(r[0]) for r in ROWS)
+    print(f"\n| {'benchmark':{w}s} | ours | baseline | ratio | target | met |")
+    print(f"|{'-' * (w + 2)}|---|---|---|---|---|")
+    for name, ours, base, ratio, target, met in ROWS:
+        print(f"| {name:{w}s} | {ours} | {base} | {ratio:,.1f}× | {target} | {met} |")
 
 
 if __name__ == "__main__":
-    bench_simulate()
-    bench_warm_start()
-    bench_bound()
+    main()

@@ -62,17 +62,6 @@ _AI = "critic_td actor_q c_cycles a_cycles c_bias a_bias".split()
 
 
 @_jit
-def _tanh_expm1(y):
-    # tanh(y) = −expm1(−2|y|)/(2 + expm1(−2|y|)), signed: about twice as fast as glibc's tanh and within
-    # ~1 ulp of it; used by the warm start only (NumPy's batch tanh, in the readable fit, differs by ulps too)
-    a = abs(y)
-    if a > 19.1:
-        return math.copysign(1.0, y)
-    em = math.expm1(-2.0 * a)
-    return math.copysign(-em / (2.0 + em), y)
-
-
-@_jit
 def _fwd(W, b, sizes, bias, out_bipolar, x, acts):
     nl = sizes.shape[0] - 1
     for j in range(sizes[0]):
@@ -552,15 +541,91 @@ def _rk4(A, B, w, x, u, dt, _scratch):
 # ---------------------------------------------------------------------------------------------
 
 
-@_jit
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e00
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _expm1_neg(x):
+    # expm1(x) for x in [−40, 0] in plain arithmetic (no library call, so loops over it vectorise):
+    # x = k ln2 + r, |r| ≤ ln2/2; expm1(r) by its Taylor series to r¹³ (error < 2e-16); 2^k by
+    # squaring selects; expm1(x) = 2^k (1 + expm1(r)) − 1 (no cancellation when k ≠ 0).
+    kf = math.floor(x * _INV_LN2 + 0.5)
+    r = (x - kf * _LN2_HI) - kf * _LN2_LO
+    p = r * (
+        1.0
+        + r
+        * (
+            1.0 / 2
+            + r
+            * (
+                1.0 / 6
+                + r
+                * (
+                    1.0 / 24
+                    + r
+                    * (
+                        1.0 / 120
+                        + r
+                        * (
+                            1.0 / 720
+                            + r
+                            * (
+                                1.0 / 5040
+                                + r
+                                * (
+                                    1.0 / 40320
+                                    + r
+                                    * (
+                                        1.0 / 362880
+                                        + r
+                                        * (
+                                            1.0 / 3628800
+                                            + r * (1.0 / 39916800 + r * (1.0 / 479001600 + r * (1.0 / 6227020800)))
+                                        )
+                                    )
+                                )
+                            )
+                        )
+                    )
+                )
+            )
+        )
+    )
+    b = int(-kf)
+    f = 1.0
+    f *= 0.5 if b & 1 else 1.0
+    f *= 0.25 if b & 2 else 1.0
+    f *= 0.0625 if b & 4 else 1.0
+    f *= 0.00390625 if b & 8 else 1.0
+    f *= 1.52587890625e-05 if b & 16 else 1.0
+    f *= 2.3283064365386963e-10 if b & 32 else 1.0
+    return p if b == 0 else f * (1.0 + p) - 1.0
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _tanh_arith(y):
+    # tanh(y) = −expm1(−2|y|)/(2 + expm1(−2|y|)), signed; |y| ≥ 19 gives ±1 (as tanh does in double)
+    a = min(abs(y), 19.5)
+    em = _expm1_neg(-2.0 * a)
+    t = -em / (2.0 + em)
+    return t if y >= 0.0 else -t
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "nsz", "contract"})
 def warm_start_kernel(W, b, sizes, bias, xs, targets, iterations, lr):
-    """Fit the packed bipolar MLP (W, b) to ``targets`` on ``xs`` in place; return the final RMS error."""
+    """Fit the packed bipolar MLP (W, b) to ``targets`` on ``xs`` in place; return the final RMS error.
+
+    Samples are the innermost loop (unit-major arrays) and tanh is :func:`_tanh_arith`, so the
+    passes vectorise; sums may be reassociated. Agrees with the readable NumPy fit to ~1e-12.
+    """
     nl = sizes.shape[0] - 1
     n = xs.shape[0]
     hmax = W.shape[1]
-    acts = np.zeros((n, nl + 1, hmax))
-    delta = np.zeros((n, hmax))
-    tmp = np.zeros(hmax)
+    acts = np.zeros((nl + 1, hmax, n))
+    delta = np.zeros((hmax, n))
+    nd = np.zeros((hmax, n))
     gW = np.zeros_like(W)
     gb = np.zeros_like(b)
     mW = np.zeros_like(W)
@@ -572,53 +637,60 @@ def warm_start_kernel(W, b, sizes, bias, xs, targets, iterations, lr):
     eps = 1e-8
     rms = math.nan
     nout = sizes[nl]
-    for it in range(1, iterations + 1):
-        sq = 0.0
+    for j in range(sizes[0]):
         for s in range(n):
-            for j in range(sizes[0]):
-                acts[s, 0, j] = xs[s, j]
-            for i in range(nl):
-                for o in range(sizes[i + 1]):
-                    z = 0.0
-                    for j in range(sizes[i]):
-                        z += acts[s, i, j] * W[i, o, j]
-                    if bias:
-                        z = z + b[i, o]
-                    acts[s, i + 1, o] = _tanh_expm1(0.5 * z)
-            for o in range(nout):
-                d = acts[s, nl, o] - targets[s, o]
-                delta[s, o] = d
+            acts[0, j, s] = xs[s, j]
+    for it in range(1, iterations + 1):
+        for i in range(nl):
+            for o in range(sizes[i + 1]):
+                z = acts[i + 1, o]
+                bo = b[i, o] if bias else 0.0
+                for s in range(n):
+                    z[s] = bo
+                for j in range(sizes[i]):
+                    w = W[i, o, j]
+                    a = acts[i, j]
+                    for s in range(n):
+                        z[s] += w * a[s]
+                for s in range(n):
+                    z[s] = _tanh_arith(0.5 * z[s])
+        sq = 0.0
+        for o in range(nout):
+            for s in range(n):
+                d = acts[nl, o, s] - targets[s, o]
+                delta[o, s] = d
                 sq += d * d
         rms = math.sqrt(sq / n)
-        gW[:] = 0.0
-        gb[:] = 0.0
         for i in range(nl - 1, -1, -1):
             nin = sizes[i]
             no = sizes[i + 1]
-            for s in range(n):
-                for o in range(no):
-                    a = acts[s, i + 1, o]
-                    delta[s, o] = delta[s, o] * 0.5 * (1.0 - a * a)
+            for o in range(no):
+                a = acts[i + 1, o]
+                for s in range(n):
+                    delta[o, s] = delta[o, s] * 0.5 * (1.0 - a[s] * a[s])
             for o in range(no):
                 for j in range(nin):
                     acc = 0.0
+                    a = acts[i, j]
                     for s in range(n):
-                        acc += delta[s, o] * acts[s, i, j]
+                        acc += delta[o, s] * a[s]
                     gW[i, o, j] = acc
                 if bias:
                     acc = 0.0
                     for s in range(n):
-                        acc += delta[s, o]
+                        acc += delta[o, s]
                     gb[i, o] = acc
             if i > 0:
-                for s in range(n):
-                    for j in range(nin):
-                        acc = 0.0
-                        for o in range(no):
-                            acc += delta[s, o] * W[i, o, j]
-                        tmp[j] = acc
-                    for j in range(nin):
-                        delta[s, j] = tmp[j]
+                for j in range(nin):
+                    for s in range(n):
+                        nd[j, s] = 0.0
+                    for o in range(no):
+                        w = W[i, o, j]
+                        for s in range(n):
+                            nd[j, s] += delta[o, s] * w
+                for j in range(nin):
+                    for s in range(n):
+                        delta[j, s] = nd[j, s]
         c1 = 1 - b1**it
         c2 = 1 - b2**it
         for i in range(nl):
