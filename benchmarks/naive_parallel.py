@@ -87,8 +87,10 @@ def naive_parallel_episode(ctrl, scenario, ship, rudder, dt, w):
                 Wa[1] = Wa[1] - la * g_out * ha[None, :]
                 Wa[0] = Wa[0] - la * np.outer(g_h, s)
                 # adaptive RBF, eq (23) over the period that ended
-                hr = np.exp(-np.sum((d.centres - np.array([e_prev / d.e_scale, ed_prev / d.edot_scale])) ** 2, 1)
-                            / (2 * d.width**2))
+                hr = np.exp(
+                    -np.sum((d.centres - np.array([e_prev / d.e_scale, ed_prev / d.edot_scale])) ** 2, 1)
+                    / (2 * d.width**2)
+                )
                 dr = (-(Wr @ hr) + d.k1 * e_prev + d.k2 * ed_prev) / d.g
                 if not (d.freeze_when_saturated and abs(dr) > d.u_max):
                     Wr = Wr + tc * (-d.phi * (e_prev * d.pb0 + ed_prev * d.pb1) * hr - d.sigma * d.phi * Wr)
@@ -97,7 +99,9 @@ def naive_parallel_episode(ctrl, scenario, ship, rudder, dt, w):
             ur = (-(Wr @ hr) + d.k1 * e + d.k2 * ed) / d.g
             cmd = ua if abs(ua) <= abs(ur) else ur
             prev = (s, e, ed)
-        delta = cmd if rudder.unlimited else actuator_step(delta, cmd, dt, rudder.max_angle_rad, rudder.max_rate_radps, 0.0)
+        delta = (
+            cmd if rudder.unlimited else actuator_step(delta, cmd, dt, rudder.max_angle_rad, rudder.max_rate_radps, 0.0)
+        )
         x = Phi @ x + G[:, 0] * delta + G[:, 1:] @ w[k]
         out[k + 1] = x
     return out

@@ -46,7 +46,9 @@ ROWS: list[tuple[str, str, str, float, str, str]] = []
 
 def row(name: str, ours_s: float, base_s: float, baseline: str, target: str = "", met: bool | None = None) -> None:
     ratio = base_s / ours_s
-    ROWS.append((name, _t(ours_s), f"{_t(base_s)} ({baseline})", ratio, target, "" if met is None else ("yes" if met else "NO")))
+    ROWS.append(
+        (name, _t(ours_s), f"{_t(base_s)} ({baseline})", ratio, target, "" if met is None else ("yes" if met else "NO"))
+    )
     print(f"  {name}: {_t(ours_s)} vs {_t(base_s)} → {ratio:,.1f}×", file=sys.stderr, flush=True)
 
 
@@ -100,11 +102,27 @@ def bench_episode() -> None:
 
     t_kernel = best_of(kernel_only, 5)
     t_ref = best_of(lambda: run(spec, "python"), 2)
-    row("S2 episode, parallel learning every 0.01 s (with reset + warm start)", t_full, t_naive, "naive NumPy port",
-        "≥ 250×", t_naive / t_full >= 250)
-    row("  the same, episode only (no reset)", t_kernel, t_naive, "naive NumPy port", "≥ 250×", t_naive / t_kernel >= 250)
+    row(
+        "S2 episode, parallel learning every 0.01 s (with reset + warm start)",
+        t_full,
+        t_naive,
+        "naive NumPy port",
+        "≥ 250×",
+        t_naive / t_full >= 250,
+    )
+    row(
+        "  the same, episode only (no reset)",
+        t_kernel,
+        t_naive,
+        "naive NumPy port",
+        "≥ 250×",
+        t_naive / t_kernel >= 250,
+    )
     row("  the same on the reference engine", t_full, t_ref, "reference engine")
-    print(f"  ({n / t_kernel:,.0f} steps/s compiled, {n / t_naive:,.0f} naive; max |Δψ| over the first 5 s {err:.1e} rad)", file=sys.stderr)
+    print(
+        f"  ({n / t_kernel:,.0f} steps/s compiled, {n / t_naive:,.0f} naive; max |Δψ| over the first 5 s {err:.1e} rad)",
+        file=sys.stderr,
+    )
 
 
 def bench_batch(n_runs: int) -> None:
@@ -119,8 +137,14 @@ def bench_batch(n_runs: int) -> None:
     for s in specs[:k]:
         run(s, "python")
     t_ref = (time.perf_counter() - t0) * n_runs / k
-    row(f"{n_runs} seeds × S2, default parallel, 2 threads", t, t_ref, f"reference engine, {k} runs × {n_runs // k}",
-        "≤ 2 s" if n_runs == 1000 else "", t <= 2.0 if n_runs == 1000 else None)
+    row(
+        f"{n_runs} seeds × S2, default parallel, 2 threads",
+        t,
+        t_ref,
+        f"reference engine, {k} runs × {n_runs // k}",
+        "≤ 2 s" if n_runs == 1000 else "",
+        t <= 2.0 if n_runs == 1000 else None,
+    )
 
 
 def bench_reproduce(seeds: int) -> None:
@@ -141,8 +165,14 @@ def bench_reproduce(seeds: int) -> None:
         t0 = time.perf_counter()
         reproduce(Path(d) / "p", seeds=3, quiet=True, workers=2, engine="python")
         t_py = (time.perf_counter() - t0 - t_bounds) * seeds / 3 + t_bounds
-    row(f"reproduce, {seeds} seeds, both modes, 2 workers (bounds {t_bounds:.1f} s of it)", t_all, t_py,
-        "reference engine, 3 seeds scaled", "≤ 30 s", t_all <= 30.0)
+    row(
+        f"reproduce, {seeds} seeds, both modes, 2 workers (bounds {t_bounds:.1f} s of it)",
+        t_all,
+        t_py,
+        "reference engine, 3 seeds scaled",
+        "≤ 30 s",
+        t_all <= 30.0,
+    )
     row("  reproduce again (all stored: tables + figures only)", t_report, t_all, "first reproduce")
 
 
@@ -159,8 +189,14 @@ def bench_fresh_process() -> None:
         warm, _ = _py(code.format(engine="compiled"), env)
     ref, _ = _py(code.format(engine="python"))
     row("first S2 episode in a fresh process, numba cache cold", cold, ref, "fresh process, reference engine")
-    row("first S2 episode in a fresh process, numba cache warm", warm, ref, "fresh process, reference engine",
-        "≤ 1.5 s", warm <= 1.5)
+    row(
+        "first S2 episode in a fresh process, numba cache warm",
+        warm,
+        ref,
+        "fresh process, reference engine",
+        "≤ 1.5 s",
+        warm <= 1.5,
+    )
 
 
 def bench_memory(n_runs: int) -> None:
@@ -173,8 +209,16 @@ def bench_memory(n_runs: int) -> None:
     body = f"b = RunSpec.create('parallel', scenario='narrow-river'); r = run_batch([b.with_seed(s) for s in range({n_runs})], threads=2)"
     _, a = _py(code.format(body=body))
     _, b = _py(code.format(body="pass"))
-    ROWS.append((f"peak memory, {n_runs} × S2 results held", f"{a['rss'] / 1024:.0f} MB", f"{b['rss'] / 1024:.0f} MB (import only)",
-                 a["rss"] / b["rss"], "", ""))
+    ROWS.append(
+        (
+            f"peak memory, {n_runs} × S2 results held",
+            f"{a['rss'] / 1024:.0f} MB",
+            f"{b['rss'] / 1024:.0f} MB (import only)",
+            a["rss"] / b["rss"],
+            "",
+            "",
+        )
+    )
     print(f"  memory: {a['rss'] / 1024:.0f} MB vs {b['rss'] / 1024:.0f} MB", file=sys.stderr)
 
 
@@ -193,11 +237,19 @@ def bench_dask(n_runs: int) -> None:
     for w in (1, 2):
         stamps: list[float] = []
         with tempfile.TemporaryDirectory() as d:
-            run_sweep(plan, d, workers=w, dask="local", quiet=True, on_stored=lambda _: stamps.append(time.perf_counter()))
+            run_sweep(
+                plan, d, workers=w, dask="local", quiet=True, on_stored=lambda _: stamps.append(time.perf_counter())
+            )
         k = len(stamps) // 5  # throughput once the cluster runs (the first results include worker start-up)
         rates[w] = (stamps[-1] - stamps[k]) / (len(stamps) - 1 - k)
-    row(f"sweep throughput, 2 Dask workers ({1 / rates[2]:.0f} runs/s)", rates[2], rates[1], "1 Dask worker",
-        "≥ 1.8×", rates[1] / rates[2] >= 1.8)
+    row(
+        f"sweep throughput, 2 Dask workers ({1 / rates[2]:.0f} runs/s)",
+        rates[2],
+        rates[1],
+        "1 Dask worker",
+        "≥ 1.8×",
+        rates[1] / rates[2] >= 1.8,
+    )
 
 
 def main() -> None:

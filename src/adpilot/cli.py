@@ -413,7 +413,6 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from .disturbance import disturbance_preset
     from .report.tune_report import write_tune
     from .scenarios import get_scenario
-    from .simulate import simulate
     from .tune import tune_pid
 
     ship = _ship(args.particulars)
@@ -455,18 +454,20 @@ def cmd_tune(args: argparse.Namespace) -> int:
         weights={"iae": args.w_iae, "effort": args.w_effort},
         quiet=args.quiet,
     )
-    from .control.base import ControlContext
+    from .sim import run
+    from .tune import pid_spec
 
-    ctx = ControlContext(args.control_period, ship.rudder_sign, rudder.max_angle_rad)
     runs = [
-        simulate(
-            PIDController(cfg, ctx),
-            scenario,
-            ship=ship,
-            rudder=rudder,
-            disturbance=disturbance_preset(args.disturbance),
-            dt=args.dt,
-            seed=0,
+        run(
+            pid_spec(
+                cfg,
+                scenario,
+                ship=ship,
+                rudder=rudder,
+                control_period_s=args.control_period,
+                dt=args.dt,
+                disturbance=disturbance_preset(args.disturbance),
+            )
         )
         for cfg in (res.start_config, res.config)
     ]

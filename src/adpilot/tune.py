@@ -34,16 +34,16 @@ import numpy as np
 from scipy.optimize import differential_evolution
 
 from .actuator import RudderLimits
-from .control.base import ControlContext
-from .control.pid import PIDConfig, PIDController
+from .control.pid import PIDConfig
 from .disturbance import DISTURBANCE_PRESETS, WhiteNoise
 from .errors import ConfigError, check_in_range, check_int, check_nonnegative
 from .metrics import leg_metrics
 from .scenarios import Scenario
 from .ship.model import ShipModel
-from .simulate import check_run_size, simulate
+from .sim import RunSpec, run
+from .sim.plant import check_run_size
 
-__all__ = ["OBJECTIVES", "TuneResult", "evaluate_pid", "tune_pid"]
+__all__ = ["OBJECTIVES", "TuneResult", "evaluate_pid", "pid_spec", "tune_pid"]
 
 OBJECTIVES = ("itae", "iae", "settling", "weighted", "targets")
 PENALTY = 1e6
@@ -74,18 +74,32 @@ def evaluate_pid(
     dt: float,
     disturbance: WhiteNoise,
     settling_band: float = 0.02,
+    engine: str = "compiled",
 ) -> list[list[dict[str, Any]]]:
-    """Leg metrics of ``cfg`` for each seed."""
-    ctx = ControlContext(
-        control_period_s=control_period_s, rudder_sign=ship.rudder_sign, max_rudder_rad=rudder.max_angle_rad
+    """Leg metrics of ``cfg`` for each seed (each run a :class:`~adpilot.sim.RunSpec`)."""
+    spec = pid_spec(
+        cfg, scenario, ship=ship, rudder=rudder, control_period_s=control_period_s, dt=dt, disturbance=disturbance
     )
-    out = []
-    for s in seeds:
-        r = simulate(
-            PIDController(cfg, ctx), scenario, ship=ship, rudder=rudder, disturbance=disturbance, dt=dt, seed=s
-        )
-        out.append(leg_metrics(r, settling_band=settling_band))
-    return out
+    return [leg_metrics(run(spec.with_seed(s), engine), settling_band=settling_band) for s in seeds]
+
+
+def pid_spec(
+    cfg: PIDConfig,
+    scenario: Scenario,
+    *,
+    ship: ShipModel,
+    rudder: RudderLimits,
+    control_period_s: float,
+    dt: float,
+    disturbance: WhiteNoise,
+) -> RunSpec:
+    """The run of one PID candidate (seed 0)."""
+    from .config import config_to_dict
+
+    table = {"type": "pid", "control_period_s": control_period_s, **config_to_dict(cfg)}
+    return RunSpec.create(
+        table, scenario=scenario, ship=ship.particulars, rudder=rudder, disturbance=disturbance, dt_s=dt
+    )
 
 
 def _cost(
