@@ -35,11 +35,10 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from naive_parallel import naive_parallel_episode  # noqa: E402
-
 from adpilot.sim import RunSpec, run, run_batch  # noqa: E402
 from adpilot.sim.engine import simulate_compiled  # noqa: E402
 from adpilot.sim.plant import spawn_generators  # noqa: E402
+from naive_parallel import naive_parallel_episode  # noqa: E402
 
 ROWS: list[tuple[str, str, str, float, str, str]] = []
 
@@ -120,7 +119,8 @@ def bench_episode() -> None:
     )
     row("  the same on the reference engine", t_full, t_ref, "reference engine")
     print(
-        f"  ({n / t_kernel:,.0f} steps/s compiled, {n / t_naive:,.0f} naive; max |Δψ| over the first 5 s {err:.1e} rad)",
+        f"  ({n / t_kernel:,.0f} steps/s compiled, {n / t_naive:,.0f} naive; "
+        f"max |Δψ| over the first 5 s {err:.1e} rad)",
         file=sys.stderr,
     )
 
@@ -206,7 +206,10 @@ def bench_memory(n_runs: int) -> None:
         "{body}\n"
         "print(json.dumps({{'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}}))"
     )
-    body = f"b = RunSpec.create('parallel', scenario='narrow-river'); r = run_batch([b.with_seed(s) for s in range({n_runs})], threads=2)"
+    body = (
+        "b = RunSpec.create('parallel', scenario='narrow-river'); "
+        f"r = run_batch([b.with_seed(s) for s in range({n_runs})], threads=2)"
+    )
     _, a = _py(code.format(body=body))
     _, b = _py(code.format(body="pass"))
     ROWS.append(
@@ -236,10 +239,12 @@ def bench_dask(n_runs: int) -> None:
     rates = {}
     for w in (1, 2):
         stamps: list[float] = []
+
+        def stamp(_: int, stamps: list[float] = stamps) -> None:
+            stamps.append(time.perf_counter())
+
         with tempfile.TemporaryDirectory() as d:
-            run_sweep(
-                plan, d, workers=w, dask="local", quiet=True, on_stored=lambda _: stamps.append(time.perf_counter())
-            )
+            run_sweep(plan, d, workers=w, dask="local", quiet=True, on_stored=stamp)
         k = len(stamps) // 5  # throughput once the cluster runs (the first results include worker start-up)
         rates[w] = (stamps[-1] - stamps[k]) / (len(stamps) - 1 - k)
     row(
