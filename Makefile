@@ -36,7 +36,12 @@ test: $(VENV)/.dev
 lint: $(VENV)/.dev
 	$(BIN)/ruff check .
 
-bench: $(VENV)/.core
+# the benchmarks time the Dask executor too (the dask extra)
+$(VENV)/.bench: $(VENV)/.core
+	$(BIN)/python -m pip install -q -e '.[dask]'
+	touch $@
+
+bench: $(VENV)/.bench
 	$(BIN)/python benchmarks/run.py
 
 clean:

@@ -126,11 +126,13 @@ def bench_episode() -> None:
 
 
 def bench_batch(n_runs: int) -> None:
+    from adpilot.metrics import leg_metrics
+
     base = RunSpec.create("parallel", scenario="narrow-river")
     specs = [base.with_seed(s) for s in range(n_runs)]
     run_batch(specs[:4], threads=2)
     t0 = time.perf_counter()
-    run_batch(specs, threads=2)
+    run_batch(specs, threads=2, map_result=leg_metrics)  # keep the metrics, as a study does
     t = time.perf_counter() - t0
     k = 20
     t0 = time.perf_counter()
@@ -201,14 +203,16 @@ def bench_fresh_process() -> None:
 
 def bench_memory(n_runs: int) -> None:
     code = (
-        "import json, resource\n"
+        "import json, re\n"
         "from adpilot.sim import RunSpec, run_batch\n"
+        "from adpilot.metrics import leg_metrics\n"
         "{body}\n"
-        "print(json.dumps({{'rss': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}}))"
+        "hwm = re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1)\n"
+        "print(json.dumps({{'rss': int(hwm)}}))"
     )
     body = (
         "b = RunSpec.create('parallel', scenario='narrow-river'); "
-        f"r = run_batch([b.with_seed(s) for s in range({n_runs})], threads=2)"
+        f"r = run_batch([b.with_seed(s) for s in range({n_runs})], threads=2, map_result=leg_metrics)"
     )
     _, a = _py(code.format(body=body))
     _, b = _py(code.format(body="pass"))

@@ -90,6 +90,10 @@ def test_batch_results_do_not_depend_on_the_number_of_threads():
     for a, b in zip(one, two, strict=True):
         assert np.array_equal(a.states, b.states) and a.seed == b.seed
     assert [r.seed for r in one] == [s.seed for s in specs]
+    from adpilot.metrics import leg_metrics
+
+    legs = run_batch(specs, "compiled", threads=2, map_result=leg_metrics)
+    assert [m[0]["iae_rad_s"] for m in legs] == [leg_metrics(r)[0]["iae_rad_s"] for r in one]
 
 
 def test_exploration_draws_the_same_stream_on_both_engines():

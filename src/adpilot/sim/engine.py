@@ -259,26 +259,28 @@ def run_batch(
     specs: Sequence[RunSpec],
     engine: str = "compiled",
     threads: int | None = None,
-    on_done: Callable[[int, SimResult], None] | None = None,
-) -> list[SimResult]:
+    on_done: Callable[[int, Any], None] | None = None,
+    map_result: Callable[[SimResult], Any] | None = None,
+) -> list[Any]:
     """Run many independent specs; results in the order of ``specs``.
 
     With ``threads`` > 1 (default: the number of cores) episodes run concurrently; the compiled
     kernel releases the GIL. Each run is seeded on its own, so the results do not depend on the
-    number of threads.
+    number of threads. ``map_result`` (e.g. :func:`adpilot.metrics.leg_metrics`) is applied to each
+    result as it is produced, so that only what it returns is kept (a 150 s trace is ~1 MB).
     """
     check_engine(engine)
     threads = threads if threads is not None else min(len(specs), os.cpu_count() or 1)
+
+    def one(s: RunSpec) -> Any:
+        r = run(s, engine)
+        return map_result(r) if map_result is not None else r
+
     if threads <= 1 or len(specs) <= 1:
-        out = []
-        for i, s in enumerate(specs):
-            r = run(s, engine)
-            if on_done is not None:
-                on_done(i, r)
-            out.append(r)
-        return out
-    with ThreadPoolExecutor(max_workers=threads) as ex:
-        results = list(ex.map(lambda s: run(s, engine), specs))
+        results = [one(s) for s in specs]
+    else:
+        with ThreadPoolExecutor(max_workers=threads) as ex:
+            results = list(ex.map(one, specs))
     if on_done is not None:
         for i, r in enumerate(results):
             on_done(i, r)
