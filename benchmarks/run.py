@@ -140,7 +140,7 @@ def bench_batch(n_runs: int) -> None:
         run(s, "python")
     t_ref = (time.perf_counter() - t0) * n_runs / k
     row(
-        f"{n_runs} seeds × S2, default parallel, 2 threads",
+        f"{n_runs} seeds × S2, default parallel, 2 threads (metrics kept)",
         t,
         t_ref,
         f"reference engine, {k} runs × {n_runs // k}",
@@ -218,7 +218,7 @@ def bench_memory(n_runs: int) -> None:
     _, b = _py(code.format(body="pass"))
     ROWS.append(
         (
-            f"peak memory, {n_runs} × S2 results held",
+            f"peak memory (VmHWM), {n_runs} × S2, metrics kept",
             f"{a['rss'] / 1024:.0f} MB",
             f"{b['rss'] / 1024:.0f} MB (import only)",
             a["rss"] / b["rss"],
