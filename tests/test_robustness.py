@@ -17,6 +17,8 @@ import pytest
 
 from adpilot.io import atomic_write_text, clean_stale_tmp
 
+from .procs import children, gone, stored
+
 
 def test_atomic_write_respects_the_umask(tmp_path):
     old = os.umask(0o022)
@@ -82,40 +84,6 @@ def test_damaged_stored_runs_are_recomputed_not_trusted(tmp_path, capsys):
     assert "3 stored, 0 to run" in capsys.readouterr().err
 
 
-def _stored(out: Path) -> int:
-    import sqlite3
-
-    try:
-        con = sqlite3.connect(out / "runs.sqlite", timeout=5)
-        try:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.OperationalError:
-        return 0
-
-
-def _children(pid: int) -> list[int]:
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.append(int(d.name))
-    return out
-
-
-def _gone(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return True
-    return state in ("Z", "X")
-
-
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
 def test_killing_reproduce_leaves_no_orphaned_workers(tmp_path):
     proc = subprocess.Popen(
@@ -127,22 +95,26 @@ def test_killing_reproduce_leaves_no_orphaned_workers(tmp_path):
         workers: list[int] = []
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
-            workers = [c for c in _children(proc.pid) if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
-            if len(workers) >= 2 and (tmp_path / "r" / "runs.sqlite").exists() and _stored(tmp_path / "r") > 0:
+            workers = [c for c in children(proc.pid) if b"spawn_main" in Path(f"/proc/{c}/cmdline").read_bytes()]
+            if (
+                len(workers) >= 2
+                and (tmp_path / "r" / "runs.sqlite").exists()
+                and stored(tmp_path / "r" / "runs.sqlite") > 0
+            ):
                 break
             time.sleep(0.2)
         assert len(workers) >= 2, "the pool did not start"
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         deadline = time.monotonic() + 15
-        while time.monotonic() < deadline and not all(_gone(w) for w in workers):
+        while time.monotonic() < deadline and not all(gone(w) for w in workers):
             time.sleep(0.2)
-        assert all(_gone(w) for w in workers), "pool workers outlived their parent"
+        assert all(gone(w) for w in workers), "pool workers outlived their parent"
     finally:
         if proc.poll() is None:
             proc.kill()
     # what was finished before the kill is kept and is reused by the next run
-    assert _stored(tmp_path / "r") >= 1
+    assert stored(tmp_path / "r" / "runs.sqlite") >= 1
 
 
 def test_settle_bound_does_not_depend_on_the_tail_on_a_slow_ship():

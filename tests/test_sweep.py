@@ -18,6 +18,8 @@ from adpilot.cli import main
 from adpilot.store import RunStore
 from adpilot.sweep import load_sweep, plan_from_mapping, run_sweep, summarise
 
+from .procs import children, gone, stored
+
 SMALL = """
 [sweep]
 seeds = 3
@@ -253,17 +255,6 @@ def _adpilot(*args: str) -> list[str]:
     return [sys.executable, "-c", "import sys; from adpilot.cli import main; sys.exit(main())", *args]
 
 
-def _count(db: Path) -> int:
-    try:
-        con = sqlite3.connect(db, timeout=5)
-        try:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-        finally:
-            con.close()
-    except sqlite3.OperationalError:
-        return 0
-
-
 def _wait_for(pred, timeout: float = 120.0) -> None:
     t0 = time.monotonic()
     while not pred():
@@ -291,14 +282,14 @@ def test_sigkill_mid_sweep_then_resume_stores_every_run_once(tmp_path, workers, 
         stderr=subprocess.PIPE,
     )
     try:
-        _wait_for(lambda: _count(db) >= 3 or proc.poll() is not None)
+        _wait_for(lambda: stored(db) >= 3 or proc.poll() is not None)
         assert proc.poll() is None, "the sweep finished before it could be killed"
         proc.send_signal(signal.SIGKILL)
         proc.wait(30)
     finally:
         if proc.poll() is None:
             proc.kill()
-    partial = _count(db)
+    partial = stored(db)
     assert 3 <= partial < N_SLOW
     done = subprocess.run(
         _adpilot("sweep", str(f), "--out", str(out), "--workers", workers, "--engine", "python", "--quiet"),
@@ -312,27 +303,6 @@ def test_sigkill_mid_sweep_then_resume_stores_every_run_once(tmp_path, workers, 
     assert len({r[0] for r in a}) == N_SLOW and a == uninterrupted  # every run exactly once, the same numbers
 
 
-def _children(pid: int) -> list[int]:
-    kids = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                stat = (d / "stat").read_text()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-                kids.append(int(d.name))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
-
-
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
 @pytest.mark.parametrize("executor", [["--workers", "2"], ["--dask", "local", "--workers", "2"]], ids=["pool", "dask"])
 def test_killing_the_parent_leaves_no_orphaned_worker(tmp_path, executor):
@@ -343,13 +313,13 @@ def test_killing_the_parent_leaves_no_orphaned_worker(tmp_path, executor):
         stderr=subprocess.DEVNULL,
     )
     try:
-        _wait_for(lambda: _count(tmp_path / "o" / "runs.sqlite") >= 1)
-        kids = _children(proc.pid)
-        kids += [g for k in kids for g in _children(k)]
+        _wait_for(lambda: stored(tmp_path / "o" / "runs.sqlite") >= 1)
+        kids = children(proc.pid)
+        kids += [g for k in kids for g in children(k)]
         assert len(kids) >= 2
         proc.send_signal(signal.SIGKILL)
         proc.wait(30)
-        _wait_for(lambda: not any(_alive(k) for k in kids), timeout=30)
+        _wait_for(lambda: all(gone(k) for k in kids), timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
