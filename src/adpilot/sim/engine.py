@@ -22,15 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from ..actuator import RUDDER_PRESETS, RudderLimits
+from ..actuator import RudderLimits
 from ..control.base import Controller
-from ..disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..disturbance import WhiteNoise
 from ..errors import ConfigError
 from ..scenarios import Scenario
 from ..ship.model import ShipModel
 from .episode import build_result, prepare
-from .plant import check_seed, spawn_generators
-from .reference import check_context, run_config, simulate
+from .reference import loop_parts, run_config, simulate
 from .result import SimResult
 from .spec import RunSpec
 
@@ -133,14 +132,8 @@ def simulate_compiled(
             reset_controller=reset_controller,
             config=config,
         )
-    ship = ship if ship is not None else ShipModel()
-    rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
-    disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
-    seed = check_seed(seed)
-    check_context(controller, ship, rudder)
-    tc = controller.context.control_period_s
-    rng_noise, rng_ctrl = spawn_generators(seed, 2)
-    pre = prepare(ship, scenario, disturbance, dt, tc, integrator, rng_noise)
+    ship, rudder, disturbance, seed, rng_noise, rng_ctrl = loop_parts(controller, ship, rudder, disturbance, seed)
+    pre = prepare(ship, scenario, disturbance, dt, controller.context.control_period_s, integrator, rng_noise)
     with _compiled_warm_start(controller, mod):
         if reset_controller:
             controller.reset(rng_ctrl)

@@ -26,7 +26,7 @@ from .episode import Episode, build_result
 from .plant import check_seed, spawn_generators
 from .result import SimResult
 
-__all__ = ["check_context", "run_config", "simulate"]
+__all__ = ["check_context", "loop_parts", "run_config", "simulate"]
 
 
 def check_context(controller: Controller, plant: ShipModel, rudder: RudderLimits) -> None:
@@ -40,6 +40,26 @@ def check_context(controller: Controller, plant: ShipModel, rudder: RudderLimits
             f"the controller was built for a rudder limit of {math.degrees(ctx.max_rudder_rad):g}° and rudder sign "
             f"{ctx.rudder_sign:+g}; build the controller and the loop from one RunSpec",
         )
+
+
+def loop_parts(
+    controller: Controller,
+    ship: ShipModel | None,
+    rudder: RudderLimits | None,
+    disturbance: WhiteNoise | None,
+    seed: int,
+) -> tuple[ShipModel, RudderLimits, WhiteNoise, int, np.random.Generator, np.random.Generator]:
+    """The defaults, the checks and the seed split that every engine starts a run with.
+
+    Returns ``(ship, rudder, disturbance, seed, rng_noise, rng_controller)``.
+    """
+    ship = ship if ship is not None else ShipModel()
+    rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
+    disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
+    seed = check_seed(seed)
+    check_context(controller, ship, rudder)
+    rng_noise, rng_ctrl = spawn_generators(seed, 2)
+    return ship, rudder, disturbance, seed, rng_noise, rng_ctrl
 
 
 def run_config(
@@ -111,14 +131,8 @@ def simulate(
     -------
     SimResult
     """
-    ship = ship if ship is not None else ShipModel()
-    rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
-    disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
-    seed = check_seed(seed)
-    check_context(controller, ship, rudder)
-    tc = controller.context.control_period_s
-    rng_noise, rng_ctrl = spawn_generators(seed, 2)
-    ep = Episode(ship, scenario, rudder, disturbance, dt, tc, integrator, rng_noise)
+    ship, rudder, disturbance, seed, rng_noise, rng_ctrl = loop_parts(controller, ship, rudder, disturbance, seed)
+    ep = Episode(ship, scenario, rudder, disturbance, dt, controller.context.control_period_s, integrator, rng_noise)
     if reset_controller:
         controller.reset(rng_ctrl)
     else:
