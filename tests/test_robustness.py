@@ -58,7 +58,7 @@ def test_damaged_stored_runs_are_recomputed_not_trusted(tmp_path, capsys):
 
     cells = [Cell("paper", "turn-90", "pid-paper", "pid-paper", "unlimited")]
     reproduce(tmp_path, seeds=3, cells=cells, quiet=True)
-    from adpilot.paper import paper_plan
+    from adpilot.reproduce import paper_plan
 
     plan = paper_plan(3, cells)
     first, _ = load_results(plan, tmp_path)

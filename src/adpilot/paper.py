@@ -4,8 +4,6 @@
 - The cells of the reproduction (:func:`default_cells`): every controller of each mode on each of
   the mode's scenarios, with the mode's rudder ("paper": unlimited, as in the paper; "realistic":
   the ``fast`` rudder on the long scenarios), plus any saved or preset controller a user adds.
-- :func:`paper_plan`: those cells × seeds as a :class:`~adpilot.sweep.SweepPlan` (a predefined sweep),
-  with traces kept (at 0.1 s) for the cells the figures draw.
 - :data:`FIGURES`: which cells each of Figs 5–7 draws.
 - :func:`compute_bounds`: the time-optimal bound of every realistic leg (LP), cached in ``bounds.json``.
 """
@@ -38,7 +36,6 @@ __all__ = [
     "compute_bounds",
     "default_cells",
     "extra_mode",
-    "paper_plan",
 ]
 
 #: The paper's Table 2 (S1, paper mode): controller label → metric → value.
@@ -165,27 +162,6 @@ FIGURES: dict[str, tuple[dict[str, str], tuple[str, ...], str]] = {
         "Fig. 7: narrow-river sequence, ADHDP alone vs parallel action-network ADHDP",
     ),
 }
-
-#: Traces kept for the figures are sampled every FIGURE_DT_S [s].
-FIGURE_DT_S = 0.1
-
-
-def _drawn(cell: Cell) -> bool:
-    return any(cell.scenario == scen.get(cell.mode) and cell.label in labels for scen, labels, _ in FIGURES.values())
-
-
-def paper_plan(seeds: int, cells: list[Cell]):
-    """The reproduction as a predefined sweep: one grid point per cell, ``seeds`` seeds each."""
-    from .sim.spec import RunSpec
-    from .sweep import SweepPlan, SweepPoint
-
-    points = []
-    for i, c in enumerate(cells):
-        spec = RunSpec.create(c.spec, scenario=c.scenario, rudder=c.rudder, disturbance="default", dt_s=c.dt)
-        stride = round(FIGURE_DT_S / c.dt) if _drawn(c) else 0
-        params = {"mode": c.mode, "scenario": c.scenario, "controller": c.label}
-        points.append(SweepPoint(i, params, spec, trace_stride=stride))
-    return SweepPlan("reproduce", tuple(range(seeds)), tuple(points), ("mode", "scenario", "controller"))
 
 
 def _progress(msg: str) -> None:

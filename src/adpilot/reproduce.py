@@ -1,6 +1,7 @@
 """``adpilot reproduce``: the paper's experiments (a predefined sweep) run into a store, then reported.
 
-The cells of :mod:`adpilot.paper` × seeds run through :func:`adpilot.sweep.run_sweep` into
+The cells of :mod:`adpilot.paper` × seeds (:func:`paper_plan`, a predefined sweep with traces kept at
+0.1 s for the cells the figures draw) run through :func:`adpilot.sweep.run_sweep` into
 ``OUT/runs.sqlite`` (resumable: an interrupted reproduction continues where it stopped, a finished
 one is re-reported without simulating); the tables, the claims and the figures are then functions of
 the stored results (:mod:`adpilot.report.reproduce`, :mod:`adpilot.report.claims`), which never
@@ -17,10 +18,31 @@ from typing import Any
 
 from .errors import RunAbortedError
 from .io import atomic_write_text, json_clean, write_csv
-from .paper import MODE_RUDDER, MODE_SCENARIOS, Cell, compute_bounds, default_cells, extra_mode, paper_plan
+from .paper import FIGURES, MODE_RUDDER, MODE_SCENARIOS, Cell, compute_bounds, default_cells, extra_mode
+from .sim.spec import RunSpec
 from .store import RunStore
+from .sweep import SweepPlan, SweepPoint
 
-__all__ = ["load_results", "reproduce"]
+__all__ = ["load_results", "paper_plan", "reproduce"]
+
+
+#: Traces kept for the figures are sampled every FIGURE_DT_S [s].
+FIGURE_DT_S = 0.1
+
+
+def _drawn(cell: Cell) -> bool:
+    return any(cell.scenario == scen.get(cell.mode) and cell.label in labels for scen, labels, _ in FIGURES.values())
+
+
+def paper_plan(seeds: int, cells: list[Cell]):
+    """The reproduction as a predefined sweep: one grid point per cell, ``seeds`` seeds each."""
+    points = []
+    for i, c in enumerate(cells):
+        spec = RunSpec.create(c.spec, scenario=c.scenario, rudder=c.rudder, disturbance="default", dt_s=c.dt)
+        stride = round(FIGURE_DT_S / c.dt) if _drawn(c) else 0
+        params = {"mode": c.mode, "scenario": c.scenario, "controller": c.label}
+        points.append(SweepPoint(i, params, spec, trace_stride=stride))
+    return SweepPlan("reproduce", tuple(range(seeds)), tuple(points), ("mode", "scenario", "controller"))
 
 
 def load_results(plan, out: Path) -> tuple[dict[tuple, list[dict]], list[str]]:
@@ -71,7 +93,6 @@ def reproduce(
     """Run the reproduction into ``out``; return a summary (files written, timings)."""
     from .report.claims import claims_markdown
     from .report.reproduce import TABLE_COLUMNS, bound_markdown, bound_rows, table_markdown, table_rows, write_figures
-    from .sim.spec import RunSpec
     from .sweep import run_sweep
 
     out = Path(out)
