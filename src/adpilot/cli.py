@@ -244,8 +244,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     """``adpilot reproduce``: the paper, reproduced into a folder."""
     from .reproduce import reproduce
 
-    if args.dask is not None and not (args.dask == "local" or re.match(r"^(tcp|tls|inproc|ws|wss)://\S+$", args.dask)):
-        raise ConfigError("--dask", args.dask, "must be 'local' or a scheduler address such as tcp://host:8786")
+    _check_dask(args.dask)
     summary = reproduce(
         args.out,
         seeds=args.seeds,
@@ -287,12 +286,17 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_dask(value: str | None) -> None:
+    """``--dask``: 'local', a scheduler address, or absent."""
+    if value is not None and not (value == "local" or re.match(r"^(tcp|tls|inproc|ws|wss)://\S+$", value)):
+        raise ConfigError("--dask", value, "must be 'local' or a scheduler address such as tcp://host:8786")
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``adpilot sweep``: a grid of runs × seeds into ``DIR/runs.sqlite``, then a summary."""
     from .sweep import load_sweep, run_sweep, summarise
 
-    if args.dask is not None and not (args.dask == "local" or re.match(r"^(tcp|tls|inproc|ws|wss)://\S+$", args.dask)):
-        raise ConfigError("--dask", args.dask, "must be 'local' or a scheduler address such as tcp://host:8786")
+    _check_dask(args.dask)
     plan = load_sweep(args.file)
     s = run_sweep(plan, args.out, engine=args.engine, workers=args.workers, dask=args.dask, quiet=args.quiet)
     files = summarise(plan, args.out)
