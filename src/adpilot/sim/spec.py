@@ -218,7 +218,8 @@ class RunSpec:
         check_seed(self.seed)
         if self.integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", self.integrator, f"must be one of {list(INTEGRATORS)}")
-        ctrl = self.build_controller()  # validates the controller table against this ship and rudder
+        # builds (and caches) the controller once: validates the table against this ship and rudder
+        ctrl = _template(self.controller_json, self.ship, self.rudder)
         check_run_size(self.scenario, self.dt_s, ctrl.context.control_period_s)
 
     # -- construction -------------------------------------------------------------------------
