@@ -89,11 +89,14 @@ class ControlContext:
         this sign to obtain the rudder command.
     max_rudder_rad : float
         The rudder's angle limit (``inf`` if unlimited), for anti-windup.
+    max_rudder_rate_radps : float
+        The rudder's rate limit (``inf`` if unlimited) [rad/s], for controllers that plan with it (MPC).
     """
 
     control_period_s: float = 0.01
     rudder_sign: float = -1.0
     max_rudder_rad: float = math.inf
+    max_rudder_rate_radps: float = math.inf
 
 
 class Controller:

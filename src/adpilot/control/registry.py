@@ -109,7 +109,12 @@ CONTROL_PERIOD_RANGE_S = (1e-3, 60.0)
 
 
 def _context(ship: ShipModel, rudder: RudderLimits, period: float) -> ControlContext:
-    return ControlContext(control_period_s=period, rudder_sign=ship.rudder_sign, max_rudder_rad=rudder.max_angle_rad)
+    return ControlContext(
+        control_period_s=period,
+        rudder_sign=ship.rudder_sign,
+        max_rudder_rad=rudder.max_angle_rad,
+        max_rudder_rate_radps=rudder.max_rate_radps,
+    )
 
 
 def controller_from_mapping(
@@ -226,7 +231,17 @@ def _build_parallel(params: dict[str, Any], ctx: ControlContext, ship: ShipModel
     )
 
 
+def _build_mpc(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    from ..config import config_from_mapping
+    from .mpc import MPCConfig, MPCController
+
+    cfg = config_from_mapping(MPCConfig, params, "controller")
+    model = ship if cfg.model == "known" else ShipModel()
+    return MPCController(cfg, ctx, model.A, model.B)
+
+
 register_family("adhdp", _build_adhdp)
+register_family("mpc", _build_mpc)
 register_family("rbf", _build_rbf)
 register_family("parallel", _build_parallel)
 
@@ -256,6 +271,11 @@ CONTROLLER_PRESETS.update(
         "rbf": ("rbf", {"name": "rbf"}, 0.1),
         "parallel": ("parallel", {"name": "parallel", "selection": "lesser", "actor": {"name": "adhdp"}}, 0.5),
         "parallel-paper": ("parallel", {"name": "parallel-paper", "selection": "lesser", "actor": ADHDP_PAPER}, 0.01),
+        # model-predictive baselines (optional extra `mpc`): the run's own model; the paper ship's model
+        # whatever the ship; that nominal model identified online
+        "mpc": ("mpc", {"name": "mpc", "model": "known"}, 0.5),
+        "mpc-nominal": ("mpc", {"name": "mpc-nominal", "model": "nominal"}, 0.5),
+        "mpc-adaptive": ("mpc", {"name": "mpc-adaptive", "model": "nominal", "adaptive": True}, 0.5),
     }
 )
 

@@ -10,7 +10,7 @@ JSON)::
     [simulation]
     dt_s = 0.01
     integrator = "zoh"
-    [ship]            # particulars (SI), or ship = "paper" or a .toml path
+    [ship]            # particulars (SI), or ship = "paper" (or another name of adpilot.ship.fleet) or a .toml path
     [rudder]          # name, max_angle_deg, max_rate_degps, servo_time_constant_s; or a preset name
     [disturbance]     # intensities; or a preset name
     [scenario]        # set-points; or a scenario name or .toml path
@@ -100,7 +100,14 @@ def resolve_mapping(data: Any, where: str = "run") -> dict[str, Any]:
         out[k] = v
     ship = out.get("ship", "paper")
     if isinstance(ship, str):
-        ship = PAPER_SHIP.to_dict() if ship == "paper" else load_particulars(ship).to_dict()
+        from pathlib import Path
+
+        from ..ship.fleet import FLEET, fleet_ship
+
+        if ship in FLEET or not (ship.endswith(".toml") or Path(ship).exists()):
+            ship = fleet_ship(ship).to_dict()
+        else:
+            ship = load_particulars(ship).to_dict()
     out["ship"] = copy.deepcopy(ship)
     rudder = out.get("rudder", "unlimited")
     if isinstance(rudder, str):

@@ -1,0 +1,452 @@
+r"""Model-predictive heading control (the control engineer's baseline), fixed or adaptive.
+
+At every control instant (period T, default 0.5 s) the controller solves the quadratic program
+
+.. math::
+
+    \min_{\Delta}\; \sum_j \ell_j \bigl(w_\psi\, \tilde\psi_j^2 + w_r\, r_j^2\bigr) + w_\Delta \sum_j \ell_j \Delta_j^2
+    \quad\text{s.t.}\quad |\Delta_j| \le \dot\delta_{\max} T,\;\; |\delta_j| \le \delta_{\max},
+
+over a horizon of ``horizon_s`` (150 s): Δ_j is the change of rudder angle per period, held over a
+*move block* of ℓ_j periods (one period each for the first 20, then 2, 5 and 10: 62 moves cover
+300 periods), ψ̃ = ψ − ψ_ref the heading error and r the yaw rate at the end of each block,
+δ_j the rudder angle there. The first move is applied (receding horizon): the command is
+δ_0 + Δ_0, which the rate-limited rudder reaches within the period. The rudder is a model state
+that ramps linearly over each period (first-order hold), as the rate-limited actuator does.
+
+Prediction models (``model``):
+
+``"known"``
+    The run's own linear ship (eqs 24–26), state [v, r, ψ̃, δ], discretised exactly.
+``"nominal"``
+    The paper's ship (Table 1), whatever ship the run has: the case of an unknown ship.
+
+``adaptive = true`` replaces the model by an ARX(2, 3) model of the yaw rate,
+
+.. math::
+
+    r_{k+1} = a_1 r_k + a_2 r_{k-1} + b_0 \delta_{k+1} + b_1 \delta_k + b_2 \delta_{k-1},
+    \qquad \psi_{k+1} = \psi_k + \tfrac{T}{2}(r_k + r_{k+1}),
+
+which is the exact structure of the sampled sway–yaw subsystem with a ramped rudder, identified
+online by recursive least squares with forgetting factor λ (:func:`rls_update`), starting from the
+``model`` ship's coefficients (:func:`arx_from_model`). The QP is rebuilt from the identified
+model every ``update_every`` periods.
+
+The QP (62 moves + 1 slack, 311 rows) is solved by the project's dense interior-point solver
+:func:`adpilot.control.qp.solve_qp` (compiled with numba), pinned by tests to the KKT conditions
+and to SciPy. Why not OSQP or Clarabel: see docs/benchmark.md (ADMM needs thousands of
+iterations on this badly scaled problem; Clarabel is accurate but takes ~10 ms per solve).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.linalg import expm
+
+from ..errors import ConfigError, check_finite_positive, check_in_range, check_int, check_nonnegative
+from .base import ControlContext, Controller, Observation
+
+__all__ = [
+    "MPCConfig",
+    "MPCController",
+    "arx_from_model",
+    "default_blocks",
+    "foh_model",
+    "rls_update",
+]
+
+_MODELS = ("known", "nominal")
+
+
+def default_blocks(n_periods: int) -> tuple[int, ...]:
+    """Move blocks covering ``n_periods``: 20 × 1, 10 × 2, 12 × 5, then 10s (the last one shortened)."""
+    out: list[int] = []
+    for count, length in ((20, 1), (10, 2), (12, 5), (10**9, 10)):
+        for _ in range(count):
+            left = n_periods - sum(out)
+            if left <= 0:
+                return tuple(out)
+            out.append(min(length, left))
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """MPC options (SI; weights per period).
+
+    Parameters
+    ----------
+    name : str
+    horizon_s : float
+        Prediction horizon [s] (default 150 s: longer than the slowest benchmark ship's settle bound).
+    weight_heading : float
+        w_ψ on ψ̃² [1/rad²].
+    weight_yaw_rate : float
+        w_r on r² [s²/rad²].
+    weight_rudder_rate : float
+        w_Δ on Δ² (the rudder change per period) [1/rad²].
+    blocks : tuple of int
+        Move-block lengths in periods; empty: :func:`default_blocks` for the horizon.
+    model : {"known", "nominal"}
+        The prediction model: the run's ship, or the paper's ship whatever the run's ship.
+    adaptive : bool
+        Identify an ARX(2, 3) yaw model online by RLS (starting from ``model``).
+    forgetting : float
+        RLS forgetting factor λ in (0, 1].
+    rls_covariance : float
+        Initial RLS covariance (scaled parameters: yaw rate in units of 0.01 rad/s).
+    max_covariance_trace : float
+        Forgetting is suspended while trace(P) exceeds this (no covariance wind-up when nothing excites the ship).
+    update_every : int
+        Rebuild the QP from the identified model every this many periods.
+    max_overshoot_pct : float
+        Limit on the predicted heading error, in % of the step of the present leg (a soft
+        constraint with an exact-penalty slack): on the far side of the set-point from the start
+        of the leg, on both sides once the heading has come that close; 0 switches it off. Without
+        it the quadratic cost overshoots by ~3 % and settles 1.3–1.9× the bound.
+    overshoot_penalty : float
+        Weight of the overshoot slack [1/rad] (large: the limit is kept whenever it can be).
+    """
+
+    name: str = "mpc"
+    horizon_s: float = 150.0
+    weight_heading: float = 1.0
+    weight_yaw_rate: float = 0.0
+    weight_rudder_rate: float = 0.05
+    blocks: tuple[int, ...] = field(default_factory=tuple)
+    model: str = "known"
+    adaptive: bool = False
+    forgetting: float = 0.99
+    rls_covariance: float = 1.0
+    max_covariance_trace: float = 100.0
+    update_every: int = 4
+    max_overshoot_pct: float = 1.0
+    overshoot_penalty: float = 1000.0
+
+    def __post_init__(self) -> None:
+        check_in_range("controller.horizon_s", self.horizon_s, 1.0, 3600.0)
+        for f in ("weight_heading", "weight_yaw_rate", "weight_rudder_rate"):
+            check_nonnegative(f"controller.{f}", getattr(self, f))
+        check_finite_positive("controller.weight_heading", self.weight_heading)
+        if self.model not in _MODELS:
+            raise ConfigError("controller.model", self.model, f"must be one of {list(_MODELS)}")
+        check_in_range("controller.forgetting", self.forgetting, 0.5, 1.0)
+        check_finite_positive("controller.rls_covariance", self.rls_covariance)
+        check_finite_positive("controller.max_covariance_trace", self.max_covariance_trace)
+        check_int("controller.update_every", self.update_every, 1, 10_000)
+        check_in_range("controller.max_overshoot_pct", self.max_overshoot_pct, 0.0, 100.0)
+        check_finite_positive("controller.overshoot_penalty", self.overshoot_penalty)
+        if len(self.blocks) > 1000:
+            raise ConfigError("controller.blocks", f"{len(self.blocks)} blocks", "at most 1000")
+        for i, b in enumerate(self.blocks):
+            check_int(f"controller.blocks[{i}]", b, 1, 100_000)
+
+
+def foh_model(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of ẋ = Ax + Bδ over T with δ ramping linearly by Δ over the period.
+
+    Returns ``(F, G)`` for z = [v, r, ψ, δ]: z⁺ = F z + G Δ.
+    """
+    M = np.zeros((5, 5))
+    M[:3, :3] = A
+    M[:3, 3] = B
+    M[3, 4] = 1.0 / T
+    E = expm(M * T)
+    F = np.eye(4)
+    F[:3, :3] = E[:3, :3]
+    F[:3, 3] = E[:3, 3]
+    G = np.zeros(4)
+    G[:3] = E[:3, 4]
+    G[3] = 1.0
+    return F, G
+
+
+#: The yaw rate's unit in the RLS regression [rad/s] (scales the ARX coefficients to O(1)).
+R_SCALE = 0.01
+
+
+def arx_from_model(A: np.ndarray, B: np.ndarray, T: float) -> np.ndarray:
+    """ARX(2, 3) coefficients θ = [a1, a2, b0, b1, b2] (b in R_SCALE units) of a ship model.
+
+    Fitted by least squares on a noise-free response of the exact ramped-rudder model to a
+    random rudder sequence; the structure is exact, so the residual is at round-off level.
+    """
+    F, G = foh_model(A, B, T)
+    rng = np.random.default_rng(np.random.SeedSequence(12345))
+    n = 400
+    d = np.zeros(n + 1)
+    for k in range(n):
+        d[k + 1] = np.clip(d[k] + rng.uniform(-0.06, 0.06), -0.6, 0.6)
+    z = np.zeros(4)
+    r = np.zeros(n + 1)
+    for k in range(n):
+        z = F @ z + G * (d[k + 1] - d[k])
+        r[k + 1] = z[1]
+    rs = r / R_SCALE
+    X = np.column_stack([rs[1:-1], rs[:-2], d[2:], d[1:-1], d[:-2]])
+    y = rs[2:]
+    theta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    return theta
+
+
+def arx_state_space(theta: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+    """(F, G) of the ARX model for z = [r, r_prev, δ_prev, ψ̃, δ] (r in rad/s), input Δ."""
+    a1, a2, b0, b1, b2 = (float(x) for x in theta)
+    s = R_SCALE
+    # r' = a1 r + a2 r_prev + s (b0 (δ + Δ) + b1 δ + b2 δ_prev)
+    rr = np.array([a1, a2, s * b2, 0.0, s * (b0 + b1)])
+    rg = s * b0
+    F = np.zeros((5, 5))
+    G = np.zeros(5)
+    F[0] = rr
+    G[0] = rg
+    F[1, 0] = 1.0
+    F[2, 4] = 1.0
+    F[3] = 0.5 * T * (rr + np.array([1.0, 0.0, 0.0, 0.0, 0.0]))
+    F[3, 3] += 1.0
+    G[3] = 0.5 * T * rg
+    F[4, 4] = 1.0
+    G[4] = 1.0
+    return F, G
+
+
+def rls_update(
+    theta: np.ndarray, P: np.ndarray, phi: np.ndarray, y: float, lam: float, max_trace: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """One recursive-least-squares step with forgetting factor ``lam`` (pure; returns new θ, P).
+
+    K = Pφ/(λ + φᵀPφ), θ ← θ + K(y − φᵀθ), P ← (P − Kφᵀ P)/λ; the division by λ is skipped while
+    trace(P) > ``max_trace`` (no wind-up without excitation).
+    """
+    Pphi = P @ phi
+    denom = lam + float(phi @ Pphi)
+    K = Pphi / denom
+    theta = theta + K * (y - float(phi @ theta))
+    P = P - np.outer(K, Pphi)
+    P = 0.5 * (P + P.T)
+    if np.trace(P) <= max_trace:
+        P = P / lam
+    return theta, P
+
+
+#: A heading-error limit that never binds [rad].
+_FAR = 100.0
+
+
+class _QP:
+    """The condensed QP over move blocks, solved by :func:`adpilot.control.qp.solve_qp`.
+
+    Variables: the rudder at the block ends relative to now, y_j = δ_j − δ_0 (the moves are
+    Δ_j = (y_j − y_{j−1})/ℓ_j), and one overshoot slack σ ≥ 0. Constraints: |δ_0 + y_j| ≤ δ_max
+    (bounds); |y_j − y_{j−1}| ≤ ℓ_j δ̇_max T (a chain, tridiagonal in the solver); side·ψ̃_j − σ ≤ c
+    at every block end (the only dense rows).
+    Over a 150 s horizon the heading's sensitivity to the moves spans ~10⁷ (ψ grows like t³ after
+    a rudder-rate move): OSQP (ADMM) needed 300–4000 iterations per solve on this problem and still
+    missed the band on small turns, an interior-point method needs ~15 whatever the scaling.
+    """
+
+    def __init__(self, F, G, psi_row, r_row, d_row, blocks, cfg: MPCConfig, T, max_angle, max_rate) -> None:
+        self.blocks = np.asarray(blocks, dtype=float)
+        nb = self.nb = len(blocks)
+        self.nv = nb + 1
+        self.rows = (psi_row, r_row, d_row)
+        self.cfg = cfg
+        self.du = max_rate * T if math.isfinite(max_rate) else 1e6
+        self.amax = max_angle if math.isfinite(max_angle) else 1e6
+        self.last_status = "solved"
+        self._build(F, G)
+
+    def _build(self, F: np.ndarray, G: np.ndarray) -> None:
+        """Prediction at block ends (y_j = Sz_j z0 + Su_j Δ), the Hessian H and the linear map Q."""
+        n = F.shape[0]
+        cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for ell in {int(b) for b in self.blocks}:
+            Fl = np.linalg.matrix_power(F, ell)
+            Gl = sum(np.linalg.matrix_power(F, i) @ G for i in range(ell))
+            cache[ell] = (Fl, Gl)
+        Zz = np.eye(n)
+        Zu = np.zeros((n, self.nb))
+        psi_row, r_row, _ = self.rows
+        Sz = np.zeros((2, self.nb, n))
+        Su = np.zeros((2, self.nb, self.nb))
+        for j, ell in enumerate(self.blocks.astype(int)):
+            Fl, Gl = cache[ell]
+            Zz = Fl @ Zz
+            Zu = Fl @ Zu
+            Zu[:, j] += Gl
+            Sz[0, j], Su[0, j] = psi_row @ Zz, psi_row @ Zu
+            Sz[1, j], Su[1, j] = r_row @ Zz, r_row @ Zu
+        c = self.cfg
+        w = self.blocks
+        H = c.weight_heading * (Su[0].T * w) @ Su[0] + c.weight_yaw_rate * (Su[1].T * w) @ Su[1]
+        H += np.diag(c.weight_rudder_rate * w)
+        Q = c.weight_heading * (Su[0].T * w) @ Sz[0] + c.weight_yaw_rate * (Su[1].T * w) @ Sz[1]
+        # variables y_j = δ_j − δ_0 (the rudder at block ends): Δ = Tm y, Tm = diag(1/ℓ) D
+        nb = self.nb
+        # the cost to O(1) in the moves' terms (this also sets the overshoot penalty's weight)
+        scale = 1.0 / max(float(np.max(np.abs(np.diag(H)))), 1e-300)
+        Tm = (np.eye(nb) - np.eye(nb, k=-1)) / w[:, None]
+        H = Tm.T @ H @ Tm
+        Q = Tm.T @ Q
+        Suy = Su[0] @ Tm
+        P = np.zeros((self.nv, self.nv))
+        P[:nb, :nb] = 2.0 * scale * H
+        P[nb, nb] = 1e-6
+        self.P, self.Q2, self.scale, self.Sz = P, 2.0 * scale * Q, scale, Sz
+        # ψ̃_j − σ ≤ c_up and −ψ̃_j − σ ≤ c_lo at every block end
+        self.G = np.vstack([np.hstack([Suy, -np.ones((nb, 1))]), np.hstack([-Suy, -np.ones((nb, 1))])])
+
+    def update_model(self, F: np.ndarray, G: np.ndarray) -> None:
+        """New prediction model."""
+        self._build(F, G)
+
+    def solve(self, z0: np.ndarray, delta0: float, side: float, limit: float, inside: bool) -> float:
+        """The first move Δ_0 [rad] for state z0, the rudder's present angle δ_0 and the heading limits.
+
+        ``side`` = +1 if the heading error ψ̃ = ψ − ψ_ref must stay ≤ ``limit`` (approach from
+        below), −1 if it must stay ≥ −``limit``; 0 for no limit. ``inside``: the heading has come
+        within ``limit`` of the set-point in this leg, so it must stay within ±``limit`` on both sides.
+        """
+        from .qp import solve_qp
+
+        nb = self.nb
+        free = self.Sz[0] @ z0
+        c_up, c_lo = (limit if side > 0 or (side and inside) else _FAR), (limit if side < 0 or (side and inside) else _FAR)
+        h = np.concatenate([c_up - free, c_lo + free])
+        q = np.concatenate([self.Q2 @ z0, [self.cfg.overshoot_penalty * self.scale]])
+        lb = np.full(self.nv, -self.amax - delta0)
+        ub = np.full(self.nv, self.amax - delta0)
+        lb[nb], ub[nb] = 0.0, 10.0  # the slack [rad] (a finite bound keeps the tolerances meaningful)
+        rate = self.blocks * self.du
+        # the solution does not change if the cost is scaled: scale it so that |q| = 1, which keeps the
+        # solver's tolerances relative to the present error (near the set-point the cost is ~1e-4)
+        kappa = 1.0 / max(float(np.max(np.abs(q[:nb]))), 1e-12)
+        x, status, _ = solve_qp(self.P * kappa, q * kappa, self.G, h, lb, ub, -rate, rate, tol=1e-12)
+        self.last_status = status
+        if status == "numerical-failure" or not np.all(np.isfinite(x)):
+            return 0.0  # hold the present angle
+        return float(np.clip(x[0] / self.blocks[0], -self.du, self.du))
+
+
+class MPCController(Controller):
+    """Model-predictive heading controller (see module docstring)."""
+
+    family = "mpc"
+
+    def __init__(self, config: MPCConfig, context: ControlContext, A: np.ndarray, B: np.ndarray) -> None:
+        super().__init__(context)
+        self.cfg = config
+        self.name = config.name
+        self.A = np.asarray(A, dtype=float)
+        self.B = np.asarray(B, dtype=float)
+        T = context.control_period_s
+        n_periods = max(1, round(config.horizon_s / T))
+        self.blocks = tuple(config.blocks) if config.blocks else default_blocks(n_periods)
+        self.theta0 = arx_from_model(self.A, self.B, T) if config.adaptive else None
+        self._qp: _QP | None = None
+        self.reset()
+
+    # --- model -----------------------------------------------------------------------------------
+    def _model(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        T = self.context.control_period_s
+        if self.cfg.adaptive:
+            F, G = arx_state_space(self.theta, T)
+            rows = (np.eye(5)[3], np.eye(5)[0], np.eye(5)[4])
+        else:
+            F, G = foh_model(self.A, self.B, T)
+            rows = (np.eye(4)[2], np.eye(4)[1], np.eye(4)[3])
+        return F, G, rows
+
+    def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
+        self.theta = None if self.theta0 is None else self.theta0.copy()
+        self.P = None if self.theta0 is None else np.eye(5) * self.cfg.rls_covariance
+        self._qp = None
+        self.begin_episode()
+
+    def begin_episode(self, rng=None) -> None:  # noqa: D102
+        self._delta = 0.0  # rudder angle now (measured at each learn, else the last command)
+        self._delta_prev = 0.0
+        self._r_prev = 0.0
+        self._since_update = 0
+        self._ref: float | None = None
+        self._side = 0.0
+        self._limit = 0.0
+        self._inside = False
+        if self._qp is not None:
+            self._qp.prev = None
+
+    def _ensure_qp(self) -> _QP:
+        if self._qp is None:
+            F, G, rows = self._model()
+            ctx = self.context
+            self._qp = _QP(
+                F,
+                G,
+                *rows,
+                self.blocks,
+                self.cfg,
+                ctx.control_period_s,
+                ctx.max_rudder_rad,
+                ctx.max_rudder_rate_radps,
+            )
+        return self._qp
+
+    def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
+        # the rudder has moved from self._delta to applied_rudder over the period just ended
+        if self.cfg.adaptive:
+            phi = np.array(
+                [prev_obs.yaw_rate / R_SCALE, self._r_prev / R_SCALE, applied_rudder, self._delta, self._delta_prev]
+            )
+            self.theta, self.P = rls_update(
+                self.theta, self.P, phi, obs.yaw_rate / R_SCALE, self.cfg.forgetting, self.cfg.max_covariance_trace
+            )
+            self._since_update += 1
+            if self._qp is not None and self._since_update >= self.cfg.update_every:
+                F, G, _ = self._model()
+                self._qp.update_model(F, G)
+                self._since_update = 0
+        self._r_prev = prev_obs.yaw_rate
+        self._delta_prev = self._delta
+        self._delta = applied_rudder
+        return {}
+
+    def act(self, obs: Observation) -> float:  # noqa: D102
+        qp = self._ensure_qp()
+        psi_err = -obs.error  # ψ − ψ_ref, wrapped
+        if self.cfg.adaptive:
+            z0 = np.array([obs.yaw_rate, self._r_prev, self._delta_prev, psi_err, self._delta])
+        else:
+            z0 = np.array([obs.sway, obs.yaw_rate, psi_err, self._delta])
+        if self._ref is None or obs.reference != self._ref:  # a new leg: its step sets the overshoot limit
+            self._ref = obs.reference
+            step = obs.error
+            pct = self.cfg.max_overshoot_pct
+            self._side = 0.0 if pct == 0.0 or abs(step) < 1e-9 else math.copysign(1.0, step)
+            self._limit = pct / 100.0 * abs(step)
+            self._inside = False
+        if self._side and abs(obs.error) <= self._limit:
+            self._inside = True
+        move = qp.solve(z0, self._delta, self._side, self._limit, self._inside)
+        return self._delta + move
+
+    def config(self) -> dict:  # noqa: D102
+        d = asdict(self.cfg)
+        d["blocks"] = list(self.cfg.blocks)
+        d["type"] = "mpc"
+        d["control_period_s"] = self.context.control_period_s
+        return d
+
+    def state_dict(self) -> dict[str, np.ndarray]:  # noqa: D102
+        if self.theta is None:
+            return {}
+        return {"theta": self.theta.copy(), "P": self.P.copy()}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:  # noqa: D102
+        if self.cfg.adaptive and "theta" in state:
+            self.theta = np.asarray(state["theta"], dtype=float).copy()
+            self.P = np.asarray(state["P"], dtype=float).copy()
+            self._qp = None
