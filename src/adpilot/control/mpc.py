@@ -21,17 +21,18 @@ Prediction models (``model``):
 ``"nominal"``
     The paper's ship (Table 1), whatever ship the run has: the case of an unknown ship.
 
-``adaptive = true`` replaces the model by an ARX(2, 3) model of the yaw rate,
+``adaptive = true`` identifies the sampled 3-state model online: the rows of
 
 .. math::
 
-    r_{k+1} = a_1 r_k + a_2 r_{k-1} + b_0 \delta_{k+1} + b_1 \delta_k + b_2 \delta_{k-1},
-    \qquad \psi_{k+1} = \psi_k + \tfrac{T}{2}(r_k + r_{k+1}),
+    [v_{k+1},\; r_{k+1},\; \psi_{k+1} - \psi_k] = \Theta\, [v_k,\; r_k,\; \delta_k,\; \Delta_k]^\top
 
-which is the exact structure of the sampled sway–yaw subsystem with a ramped rudder, identified
-online by recursive least squares with forgetting factor λ (:func:`rls_update`), starting from the
-``model`` ship's coefficients (:func:`arx_from_model`). The QP is rebuilt from the identified
-model every ``update_every`` periods.
+(12 coefficients: the exact structure of the discretised eqs 24–26 with a ramped rudder; sway and
+yaw rate are measured) by recursive least squares with forgetting factor λ (:func:`rls_update`),
+starting from the ``model`` ship's exact coefficients (:func:`theta_from_model`). The QP is rebuilt
+from the identified model every ``update_every`` periods. (An ARX model of the yaw rate alone,
+which needs no sway measurement, was tried first: with the default noise its state, built from
+differences of noisy yaw rates, made even the exact model settle 1.2× the bound instead of 1.02×.)
 
 The QP (62 moves + 1 slack, 311 rows) is solved by the project's dense interior-point solver
 :func:`adpilot.control.qp.solve_qp` (compiled with numba), pinned by tests to the KKT conditions
@@ -48,15 +49,16 @@ import numpy as np
 from scipy.linalg import expm
 
 from ..errors import ConfigError, check_finite_positive, check_in_range, check_int, check_nonnegative
-from .base import ControlContext, Controller, Observation
+from .base import ControlContext, Controller, Observation, wrap_angle
 
 __all__ = [
     "MPCConfig",
     "MPCController",
-    "arx_from_model",
     "default_blocks",
     "foh_model",
+    "model_from_theta",
     "rls_update",
+    "theta_from_model",
 ]
 
 _MODELS = ("known", "nominal")
@@ -98,7 +100,9 @@ class MPCConfig:
     forgetting : float
         RLS forgetting factor λ in (0, 1].
     rls_covariance : float
-        Initial RLS covariance (scaled parameters: yaw rate in units of 0.01 rad/s).
+        Initial RLS covariance of the rudder columns (δ, Δ) of the scaled regressor (see PHI_SCALE).
+    rls_state_covariance : float
+        Initial RLS covariance of the state columns (v, r).
     max_covariance_trace : float
         Forgetting is suspended while trace(P) exceeds this (no covariance wind-up when nothing excites the ship).
     update_every : int
@@ -122,6 +126,7 @@ class MPCConfig:
     adaptive: bool = False
     forgetting: float = 0.99
     rls_covariance: float = 1.0
+    rls_state_covariance: float = 1.0
     max_covariance_trace: float = 100.0
     update_every: int = 4
     max_overshoot_pct: float = 1.0
@@ -136,6 +141,7 @@ class MPCConfig:
             raise ConfigError("controller.model", self.model, f"must be one of {list(_MODELS)}")
         check_in_range("controller.forgetting", self.forgetting, 0.5, 1.0)
         check_finite_positive("controller.rls_covariance", self.rls_covariance)
+        check_finite_positive("controller.rls_state_covariance", self.rls_state_covariance)
         check_finite_positive("controller.max_covariance_trace", self.max_covariance_trace)
         check_int("controller.update_every", self.update_every, 1, 10_000)
         check_in_range("controller.max_overshoot_pct", self.max_overshoot_pct, 0.0, 100.0)
@@ -165,67 +171,46 @@ def foh_model(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.nd
     return F, G
 
 
-#: The yaw rate's unit in the RLS regression [rad/s] (scales the ARX coefficients to O(1)).
-R_SCALE = 0.01
+#: Units of the RLS regressor [v, r, δ, Δ] (m/s, rad/s, rad, rad): they make every column O(1).
+PHI_SCALE = np.array([1.0, 0.01, 0.1, 0.01])
 
 
-def arx_from_model(A: np.ndarray, B: np.ndarray, T: float) -> np.ndarray:
-    """ARX(2, 3) coefficients θ = [a1, a2, b0, b1, b2] (b in R_SCALE units) of a ship model.
+def theta_from_model(F: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """RLS parameters (3 × 4, scaled regressor) of an exact model (F, G) of :func:`foh_model`.
 
-    Fitted by least squares on a noise-free response of the exact ramped-rudder model to a
-    random rudder sequence; the structure is exact, so the residual is at round-off level.
+    Row i predicts [v⁺, r⁺, ψ⁺ − ψ][i] from φ = [v, r, δ, Δ] / PHI_SCALE.
     """
-    F, G = foh_model(A, B, T)
-    rng = np.random.default_rng(np.random.SeedSequence(12345))
-    n = 400
-    d = np.zeros(n + 1)
-    for k in range(n):
-        d[k + 1] = np.clip(d[k] + rng.uniform(-0.06, 0.06), -0.6, 0.6)
-    z = np.zeros(4)
-    r = np.zeros(n + 1)
-    for k in range(n):
-        z = F @ z + G * (d[k + 1] - d[k])
-        r[k + 1] = z[1]
-    rs = r / R_SCALE
-    X = np.column_stack([rs[1:-1], rs[:-2], d[2:], d[1:-1], d[:-2]])
-    y = rs[2:]
-    theta, *_ = np.linalg.lstsq(X, y, rcond=None)
+    theta = np.empty((3, 4))
+    for i in range(3):
+        theta[i] = np.array([F[i, 0], F[i, 1], F[i, 3], G[i]]) * PHI_SCALE
     return theta
 
 
-def arx_state_space(theta: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
-    """(F, G) of the ARX model for z = [r, r_prev, δ_prev, ψ̃, δ] (r in rad/s), input Δ."""
-    a1, a2, b0, b1, b2 = (float(x) for x in theta)
-    s = R_SCALE
-    # r' = a1 r + a2 r_prev + s (b0 (δ + Δ) + b1 δ + b2 δ_prev)
-    rr = np.array([a1, a2, s * b2, 0.0, s * (b0 + b1)])
-    rg = s * b0
-    F = np.zeros((5, 5))
-    G = np.zeros(5)
-    F[0] = rr
-    G[0] = rg
-    F[1, 0] = 1.0
-    F[2, 4] = 1.0
-    F[3] = 0.5 * T * (rr + np.array([1.0, 0.0, 0.0, 0.0, 0.0]))
-    F[3, 3] += 1.0
-    G[3] = 0.5 * T * rg
-    F[4, 4] = 1.0
-    G[4] = 1.0
+def model_from_theta(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(F, G) in :func:`foh_model`'s layout from RLS parameters (the inverse of :func:`theta_from_model`)."""
+    F = np.eye(4)
+    G = np.zeros(4)
+    G[3] = 1.0
+    for i in range(3):
+        row = theta[i] / PHI_SCALE
+        F[i, 0], F[i, 1], F[i, 3], G[i] = row
+    F[2, 2] = 1.0
     return F, G
 
 
 def rls_update(
-    theta: np.ndarray, P: np.ndarray, phi: np.ndarray, y: float, lam: float, max_trace: float
+    theta: np.ndarray, P: np.ndarray, phi: np.ndarray, y: np.ndarray, lam: float, max_trace: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """One recursive-least-squares step with forgetting factor ``lam`` (pure; returns new θ, P).
 
-    K = Pφ/(λ + φᵀPφ), θ ← θ + K(y − φᵀθ), P ← (P − Kφᵀ P)/λ; the division by λ is skipped while
+    θ has one row per output, all sharing the regressor φ (so one P):
+    K = Pφ/(λ + φᵀPφ), θ ← θ + (y − θφ) Kᵀ, P ← (P − Kφᵀ P)/λ; the division by λ is skipped while
     trace(P) > ``max_trace`` (no wind-up without excitation).
     """
     Pphi = P @ phi
     denom = lam + float(phi @ Pphi)
     K = Pphi / denom
-    theta = theta + K * (y - float(phi @ theta))
+    theta = theta + np.outer(np.asarray(y, dtype=float) - theta @ phi, K)
     P = P - np.outer(K, Pphi)
     P = 0.5 * (P + P.T)
     if np.trace(P) <= max_trace:
@@ -346,31 +331,27 @@ class MPCController(Controller):
         T = context.control_period_s
         n_periods = max(1, round(config.horizon_s / T))
         self.blocks = tuple(config.blocks) if config.blocks else default_blocks(n_periods)
-        self.theta0 = arx_from_model(self.A, self.B, T) if config.adaptive else None
+        self.theta0 = theta_from_model(*foh_model(self.A, self.B, T)) if config.adaptive else None
         self._qp: _QP | None = None
         self.reset()
 
     # --- model -----------------------------------------------------------------------------------
     def _model(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        T = self.context.control_period_s
         if self.cfg.adaptive:
-            F, G = arx_state_space(self.theta, T)
-            rows = (np.eye(5)[3], np.eye(5)[0], np.eye(5)[4])
+            F, G = model_from_theta(self.theta)
         else:
-            F, G = foh_model(self.A, self.B, T)
-            rows = (np.eye(4)[2], np.eye(4)[1], np.eye(4)[3])
-        return F, G, rows
+            F, G = foh_model(self.A, self.B, self.context.control_period_s)
+        return F, G, (np.eye(4)[2], np.eye(4)[1], np.eye(4)[3])
 
     def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
         self.theta = None if self.theta0 is None else self.theta0.copy()
-        self.P = None if self.theta0 is None else np.eye(5) * self.cfg.rls_covariance
+        c = self.cfg
+        self.P = None if self.theta0 is None else np.diag([c.rls_state_covariance] * 2 + [c.rls_covariance] * 2)
         self._qp = None
         self.begin_episode()
 
     def begin_episode(self, rng=None) -> None:  # noqa: D102
         self._delta = 0.0  # rudder angle now (measured at each learn, else the last command)
-        self._delta_prev = 0.0
-        self._r_prev = 0.0
         self._since_update = 0
         self._ref: float | None = None
         self._side = 0.0
@@ -398,29 +379,22 @@ class MPCController(Controller):
     def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
         # the rudder has moved from self._delta to applied_rudder over the period just ended
         if self.cfg.adaptive:
-            phi = np.array(
-                [prev_obs.yaw_rate / R_SCALE, self._r_prev / R_SCALE, applied_rudder, self._delta, self._delta_prev]
-            )
-            self.theta, self.P = rls_update(
-                self.theta, self.P, phi, obs.yaw_rate / R_SCALE, self.cfg.forgetting, self.cfg.max_covariance_trace
-            )
+            phi = np.array([prev_obs.sway, prev_obs.yaw_rate, self._delta, applied_rudder - self._delta]) / PHI_SCALE
+            y = np.array([obs.sway, obs.yaw_rate, wrap_angle(obs.heading - prev_obs.heading)])
+            c = self.cfg
+            self.theta, self.P = rls_update(self.theta, self.P, phi, y, c.forgetting, c.max_covariance_trace)
             self._since_update += 1
             if self._qp is not None and self._since_update >= self.cfg.update_every:
                 F, G, _ = self._model()
                 self._qp.update_model(F, G)
                 self._since_update = 0
-        self._r_prev = prev_obs.yaw_rate
-        self._delta_prev = self._delta
         self._delta = applied_rudder
         return {}
 
     def act(self, obs: Observation) -> float:  # noqa: D102
         qp = self._ensure_qp()
         psi_err = -obs.error  # ψ − ψ_ref, wrapped
-        if self.cfg.adaptive:
-            z0 = np.array([obs.yaw_rate, self._r_prev, self._delta_prev, psi_err, self._delta])
-        else:
-            z0 = np.array([obs.sway, obs.yaw_rate, psi_err, self._delta])
+        z0 = np.array([obs.sway, obs.yaw_rate, psi_err, self._delta])
         if self._ref is None or obs.reference != self._ref:  # a new leg: its step sets the overshoot limit
             self._ref = obs.reference
             step = obs.error
