@@ -262,6 +262,28 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    """``adpilot benchmark``: ships × manoeuvres × controllers into a folder, and the leaderboard."""
+    from .benchmark import benchmark, parse_controllers
+
+    _check_dask(args.dask)
+    summary = benchmark(
+        args.out,
+        controllers=parse_controllers(args.controllers),
+        quick=args.quick,
+        seeds=args.seeds,
+        workers=args.workers,
+        dask=args.dask,
+        engine=args.engine,
+        quiet=args.quiet,
+    )
+    print(
+        f"benchmark: {summary['cells']} cells × {len(summary['controllers'])} controllers × {summary['seeds']} seeds "
+        f"({summary['ran']} runs now) in {summary['elapsed_s']:.1f} s into {args.out}: " + ", ".join(summary["files"])
+    )
+    return 0
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     """``adpilot train``: pre-train a learning controller and save it."""
     from .disturbance import disturbance_preset
@@ -562,6 +584,27 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dask", metavar="local|ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
     _engine_flag(s)
     s.set_defaults(func=cmd_reproduce, flags={})
+
+    s = sub.add_parser("benchmark", help="ships × manoeuvres × controllers against the time-optimal bound")
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.add_argument(
+        "--controllers",
+        metavar="A,B,...",
+        help="comma-separated presets, preset files, saved controllers, sb3:MODEL.zip or callable:MODULE:FUNCTION "
+        "(default: pid-tuned,pid-cell,mpc,mpc-adaptive,parallel,adhdp)",
+    )
+    s.add_argument("--quick", action="store_true", help="2 ships × 3 manoeuvres × 2 seeds (the CI smoke run)")
+    s.add_argument("--seeds", type=_count(1000), default=None, help="seeds per cell (default 5; quick: 2)")
+    s.add_argument(
+        "--workers",
+        type=_count(256),
+        default=os.cpu_count() or 1,
+        help="worker processes (default: all cores); results do not depend on it",
+    )
+    s.add_argument("--dask", metavar="local|ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
+    _engine_flag(s)
+    s.add_argument("--quiet", action="store_true", help="no progress lines")
+    s.set_defaults(func=cmd_benchmark, flags={})
 
     s = sub.add_parser("sweep", help="run a grid of runs × seeds (process pool or Dask) into DIR/runs.sqlite")
     s.add_argument("file", type=_path, metavar="FILE.toml", help="sweep file: [sweep] seeds, [base], [grid]")

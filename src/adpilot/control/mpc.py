@@ -321,6 +321,8 @@ class MPCController(Controller):
     """Model-predictive heading controller (see module docstring)."""
 
     family = "mpc"
+    #: runs on the reference engine by design (the QP is not in the compiled kernel)
+    kernel = False
 
     def __init__(self, config: MPCConfig, context: ControlContext, A: np.ndarray, B: np.ndarray) -> None:
         super().__init__(context)

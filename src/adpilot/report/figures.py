@@ -17,7 +17,7 @@ import numpy as np
 
 from ..io import atomic_write_bytes
 
-__all__ = ["Band", "SweepCurve", "plot_bands", "plot_run", "plot_sweep", "save_figure"]
+__all__ = ["Band", "SweepCurve", "plot_bands", "plot_heatmap", "plot_run", "plot_sweep", "save_figure"]
 
 _STYLE = {
     "figure.dpi": 100,
@@ -167,4 +167,57 @@ def plot_sweep(curves: Sequence[SweepCurve], parameter: str, path: str | Path, t
             fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), frameon=False, fontsize=8)
         fig.suptitle(title)
         fig.tight_layout(rect=(0, 0.06 if len(labels) <= 12 else 0, 1, 0.97))
+        save_figure(fig, path)
+
+
+def plot_heatmap(
+    values: np.ndarray,
+    rows: Sequence[str],
+    cols: Sequence[str],
+    marks: Sequence[Sequence[str]],
+    path: str | Path,
+    *,
+    title: str,
+    colorbar_label: str,
+    vmax: float = 4.0,
+    groups: Sequence[tuple[str, int, int]] = (),
+) -> None:
+    """A controllers × cells heatmap of ratios ≥ 1 (log colour scale up to ``vmax``; NaN/inf drawn at ``vmax``).
+
+    ``marks[i][j]`` is drawn in cell (i, j) (e.g. "×" for an overshoot above the limit, "∞" for never
+    settled); ``groups`` are (label, first column, last column) spans labelled above the map.
+    """
+    from matplotlib.colors import LogNorm
+
+    v = np.array(values, dtype=float)
+    v = np.where(np.isfinite(v), np.clip(v, 1.0, vmax), vmax)
+    with plt.rc_context({**_STYLE, "axes.grid": False}):
+        w = max(6.0, 0.22 * len(cols) + 2.5)
+        h = max(2.5, 0.42 * len(rows) + 1.8)
+        fig, ax = plt.subplots(figsize=(w, h))
+        im = ax.imshow(v, aspect="auto", cmap="viridis_r", norm=LogNorm(vmin=1.0, vmax=vmax))
+        ax.set_yticks(range(len(rows)), rows)
+        ax.set_xticks(range(len(cols)), cols, rotation=90, fontsize=7)
+        numbers = len(cols) <= 30
+        for i in range(len(rows)):
+            for j in range(len(cols)):
+                raw = float(values[i][j])
+                txt = marks[i][j] if not numbers else (f"{raw:.2f}" if np.isfinite(raw) else "") + (
+                    f" {marks[i][j]}" if marks[i][j] else ""
+                )
+                if txt.strip():
+                    dark = v[i, j] > vmax ** 0.5
+                    ax.text(j, i, txt.strip(), ha="center", va="center", fontsize=7, color="white" if dark else "black")
+        top = ax.secondary_xaxis("top")
+        top.set_xticks([(a + b) / 2.0 for _, a, b in groups], [g for g, _, _ in groups], fontsize=8)
+        top.tick_params(length=0)
+        for _, a, _ in groups:
+            if a > 0:
+                ax.axvline(a - 0.5, color="white", lw=1.5)
+        cb = fig.colorbar(im, ax=ax, fraction=0.025, pad=0.01)
+        ticks = [t for t in (1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0) if t <= vmax]
+        cb.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
+        cb.minorticks_off()
+        cb.set_label(colorbar_label)
+        ax.set_title(title, fontsize=9, pad=22)
         save_figure(fig, path)

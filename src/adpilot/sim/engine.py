@@ -117,7 +117,10 @@ def simulate_compiled(
     if mod is None:
         _notice(f"{_COMPILED_ERROR}; the reference engine runs instead (pip install numba)")
     elif not mod.supports(controller):
-        _notice(f"controller {getattr(controller, 'name', '?')!r} has no compiled kernel; the reference engine runs it")
+        if getattr(controller, "kernel", True):  # families that never have one (MPC, policies) say nothing
+            _notice(
+                f"controller {getattr(controller, 'name', '?')!r} has no compiled kernel; the reference engine runs it"
+            )
         mod = None
     if mod is None:
         return simulate(

@@ -1,0 +1,420 @@
+"""``adpilot benchmark``: ships × manoeuvres × controllers, each cell against its time-optimal bound.
+
+The benchmark is data (:data:`MANOEUVRES`, :data:`adpilot.ship.fleet.FLEET`, the ``fast`` rudder,
+the ``default`` disturbance, ``dt`` = 0.05 s) run as a predefined sweep (:func:`benchmark_plan`)
+on the sweep machinery: the runs go into ``OUT/runs.sqlite`` (resumable: a killed benchmark
+continues where it stopped), on a process pool or Dask. Two things are computed once per case and
+cached in ``OUT``:
+
+- ``bounds.json``: the settle-in-band (±2 %) time-optimal bound (:mod:`adpilot.bound`) of every
+  ship and step size, from rest;
+- ``tuned/<ship>-<step>.json``: the ``pid-cell`` baseline, a PID tuned for that ship and that step
+  size by :func:`adpilot.tune.tune_pid` (settling objective, overshoot ≤ 5 % on every seed, rudder
+  travel ≤ 400° on the noise-free turn: the same constraints as the shipped ``pid-tuned``).
+
+The leaderboard (:mod:`adpilot.report.leaderboard`) is a function of the stored runs and the bounds.
+Every cell, metric and baseline is defined in docs/benchmark.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .actuator import RUDDER_PRESETS
+from .errors import ConfigError, RunAbortedError
+from .io import atomic_write_text, json_clean
+from .scenarios import Scenario
+from .ship.fleet import FLEET
+from .sim.spec import RunSpec
+from .store import RunStore
+from .sweep import SweepPlan, SweepPoint
+
+__all__ = [
+    "BENCH_DT_S",
+    "BENCH_RUDDER",
+    "DEFAULT_CONTROLLERS",
+    "MANOEUVRES",
+    "BenchCell",
+    "bench_bounds",
+    "benchmark",
+    "benchmark_plan",
+    "cell_pid_tables",
+    "default_cells",
+]
+
+#: Integration step of every benchmark run [s].
+BENCH_DT_S = 0.05
+#: The benchmark's rudder (35°, 7 °/s).
+BENCH_RUDDER = "fast"
+#: Turns last this long [s]; the narrow-river legs RIVER_LEG_S each.
+TURN_S = 300.0
+RIVER_LEG_S = 200.0
+#: ±band of the settling time (2 % of each leg's step).
+BAND = 0.02
+#: Seeds per cell (full / quick).
+SEEDS = 5
+QUICK_SEEDS = 2
+
+
+def _turn(name: str, deg: float) -> Scenario:
+    return Scenario(name, ((0.0, math.radians(deg)),), TURN_S)
+
+
+def _river(name: str, sign: float) -> Scenario:
+    h = math.radians(90.0) * sign
+    return Scenario(name, ((0.0, h), (RIVER_LEG_S, 0.0), (2 * RIVER_LEG_S, h)), 3 * RIVER_LEG_S)
+
+
+#: The manoeuvres: course changes of 10°, 30° and 90° to starboard (positive heading) and to port,
+#: and the narrow-river sequence 0 → ±90 → 0 → ±90° (paper S2 with 200 s legs), both ways.
+MANOEUVRES: dict[str, Scenario] = {
+    "stbd-10": _turn("stbd-10", 10.0),
+    "port-10": _turn("port-10", -10.0),
+    "stbd-30": _turn("stbd-30", 30.0),
+    "port-30": _turn("port-30", -30.0),
+    "stbd-90": _turn("stbd-90", 90.0),
+    "port-90": _turn("port-90", -90.0),
+    "river-stbd": _river("river-stbd", 1.0),
+    "river-port": _river("river-port", -1.0),
+}
+
+#: The quick benchmark (CI): two ships, three manoeuvres.
+QUICK_SHIPS = ("paper", "unstable")
+QUICK_MANOEUVRES = ("stbd-10", "port-90", "river-stbd")
+
+#: The controllers of the default leaderboard. ``pid-cell`` is the per-cell tuned PID.
+DEFAULT_CONTROLLERS = ("pid-tuned", "pid-cell", "mpc", "mpc-adaptive", "parallel", "adhdp")
+
+
+@dataclass(frozen=True)
+class BenchCell:
+    """One cell: a ship of the fleet and a manoeuvre."""
+
+    ship: str
+    manoeuvre: str
+
+    @property
+    def name(self) -> str:
+        """``ship/manoeuvre``."""
+        return f"{self.ship}/{self.manoeuvre}"
+
+    @property
+    def scenario(self) -> Scenario:
+        """The manoeuvre's scenario."""
+        return MANOEUVRES[self.manoeuvre]
+
+    def steps_deg(self) -> list[float]:
+        """|step| of each leg [deg] (each leg starts from rest at the previous set-point)."""
+        sc = self.scenario
+        prev = sc.initial_heading_rad
+        out = []
+        for _, _, target in sc.legs:
+            out.append(round(abs(math.degrees(target - prev)), 9))
+            prev = target
+        return out
+
+    def windows_s(self) -> list[float]:
+        """Length of each leg [s]."""
+        return [t1 - t0 for t0, t1, _ in self.scenario.legs]
+
+
+def default_cells(quick: bool = False) -> list[BenchCell]:
+    """Every ship × every manoeuvre (``quick``: :data:`QUICK_SHIPS` × :data:`QUICK_MANOEUVRES`)."""
+    ships = QUICK_SHIPS if quick else tuple(FLEET)
+    mans = QUICK_MANOEUVRES if quick else tuple(MANOEUVRES)
+    return [BenchCell(s, m) for s in ships for m in mans]
+
+
+def _progress(msg: str, quiet: bool) -> None:
+    if not quiet:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def _key(data: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(json_clean(data, True), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _pool_map(fn, items: list, workers: int) -> list:
+    """``map`` on a spawn process pool (serial for one worker or one item); order kept."""
+    if workers <= 1 or len(items) <= 1:
+        return [fn(x) for x in items]
+    import multiprocessing as mp
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .sweep import _watch_parent
+
+    try:
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(items)),
+            mp_context=mp.get_context("spawn"),
+            initializer=_watch_parent,
+            initargs=(os.getpid(),),
+        ) as ex:
+            return list(ex.map(fn, items))
+    except BrokenProcessPool:
+        raise RunAbortedError("a worker process died; what was finished is cached: run again to resume") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# bounds (cached)
+# ---------------------------------------------------------------------------------------------
+
+BOUNDS_FORMAT_VERSION = 1
+
+
+def _bound_key(ship: str, step_deg: float) -> dict[str, Any]:
+    return {
+        "v": BOUNDS_FORMAT_VERSION,
+        "ship": FLEET[ship].to_dict(),
+        "rudder": RUDDER_PRESETS[BENCH_RUDDER].to_dict(),
+        "step_deg": step_deg,
+        "band": BAND,
+    }
+
+
+def _compute_bound(item: tuple[str, float]) -> dict[str, Any]:
+    from .bound import min_time_settle_in_band
+    from .ship import ShipModel
+
+    ship, step = item
+    m = ShipModel(FLEET[ship])
+    lim = RUDDER_PRESETS[BENCH_RUDDER]
+    t0 = time.monotonic()
+    r = min_time_settle_in_band(m.A, m.B, 0.0, math.radians(step), lim.max_angle_rad, lim.max_rate_radps, band=BAND)
+    return {"settle_in_band_s": r.time_s, "tail_s": r.tail_s, "wall_s": time.monotonic() - t0}
+
+
+def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False) -> dict[str, float]:
+    """The settle-in-band bound [s] of every (ship, step) the cells need, keyed ``"ship:step"``.
+
+    Cached in ``out/bounds.json`` (one entry per case, keyed by the ship's particulars, the rudder
+    and the band, so a changed definition is recomputed and a damaged file is rebuilt).
+    """
+    path = out / "bounds.json"
+    cached = _read_json(path)
+    entries = cached.get("entries", {}) if isinstance(cached, dict) and cached.get("v") == 1 else {}
+    if path.exists() and not entries and not quiet:
+        _progress(f"{path} is damaged or from another version; the bounds are recomputed", quiet)
+    need: list[tuple[str, float]] = sorted({(c.ship, s) for c in cells for s in c.steps_deg()})
+    out_map: dict[str, float] = {}
+    missing = []
+    for ship, step in need:
+        e = entries.get(f"{ship}:{step:g}")
+        if isinstance(e, dict) and e.get("key") == _key(_bound_key(ship, step)) and isinstance(e.get("settle_in_band_s"), float):
+            out_map[f"{ship}:{step:g}"] = e["settle_in_band_s"]
+        else:
+            missing.append((ship, step))
+    if missing:
+        _progress(f"benchmark: computing {len(missing)} time-optimal bound(s) (LP, cached in {path})", quiet)
+        for (ship, step), res in zip(missing, _pool_map(_compute_bound, missing, workers), strict=True):
+            entries[f"{ship}:{step:g}"] = {"key": _key(_bound_key(ship, step)), **res}
+            out_map[f"{ship}:{step:g}"] = res["settle_in_band_s"]
+        atomic_write_text(path, json.dumps(json_clean({"v": 1, "entries": entries}, True), indent=1) + "\n")
+    return out_map
+
+
+# ---------------------------------------------------------------------------------------------
+# the per-cell tuned PID (cached)
+# ---------------------------------------------------------------------------------------------
+
+TUNE_FORMAT_VERSION = 1
+#: How ``pid-cell`` is tuned (the constraints of the shipped ``pid-tuned``; a smaller search).
+TUNE_SETTINGS = {
+    "objective": "settling",
+    "max_overshoot_pct": 5.0,
+    "max_rudder_travel_deg": 400.0,
+    "n_seeds": 2,
+    "maxiter": 15,
+    "popsize": 8,
+    "seed": 0,
+    "start": "pid-tuned",
+}
+
+
+def _tune_key(ship: str, step: float) -> dict[str, Any]:
+    return {
+        "v": TUNE_FORMAT_VERSION,
+        "ship": FLEET[ship].to_dict(),
+        "rudder": RUDDER_PRESETS[BENCH_RUDDER].to_dict(),
+        "step_deg": step,
+        "turn_s": TURN_S,
+        "dt_s": BENCH_DT_S,
+        "settings": TUNE_SETTINGS,
+    }
+
+
+def _tune_one(item: tuple[str, float]) -> dict[str, Any]:
+    from .config import config_to_dict
+    from .control.pid import PIDConfig
+    from .control.registry import CONTROLLER_PRESETS
+    from .ship import ShipModel
+    from .tune import tune_pid
+
+    ship, step = item
+    _, params, period = CONTROLLER_PRESETS[TUNE_SETTINGS["start"]]
+    start = PIDConfig(**params)
+    t0 = time.monotonic()
+    res = tune_pid(
+        _turn("tune", step),
+        ship=ShipModel(FLEET[ship]),
+        rudder=RUDDER_PRESETS[BENCH_RUDDER],
+        objective=TUNE_SETTINGS["objective"],
+        max_overshoot_pct=TUNE_SETTINGS["max_overshoot_pct"],
+        max_rudder_travel_deg=TUNE_SETTINGS["max_rudder_travel_deg"],
+        n_seeds=TUNE_SETTINGS["n_seeds"],
+        maxiter=TUNE_SETTINGS["maxiter"],
+        popsize=TUNE_SETTINGS["popsize"],
+        seed=TUNE_SETTINGS["seed"],
+        start=start,
+        control_period_s=period,
+        dt=BENCH_DT_S,
+        name="pid-cell",
+        quiet=True,
+    )
+    table = {"type": "pid", "control_period_s": period, **config_to_dict(res.config)}
+    return {"controller": table, "cost_s": res.cost, "feasible": res.feasible, "wall_s": time.monotonic() - t0}
+
+
+def _tune_step(cell: BenchCell) -> float:
+    """The step the cell's PID is tuned for: the cell's largest step (the river: 90°)."""
+    return max(cell.steps_deg())
+
+
+def cell_pid_tables(
+    out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False
+) -> dict[str, dict[str, Any]]:
+    """The ``pid-cell`` controller table of every (ship, step), keyed ``"ship:step"`` (cached in ``out/tuned``)."""
+    folder = out / "tuned"
+    folder.mkdir(parents=True, exist_ok=True)
+    need = sorted({(c.ship, _tune_step(c)) for c in cells})
+    tables: dict[str, dict[str, Any]] = {}
+    missing = []
+    for ship, step in need:
+        e = _read_json(folder / f"{ship}-{step:g}.json")
+        if isinstance(e, dict) and e.get("key") == _key(_tune_key(ship, step)) and isinstance(e.get("controller"), dict):
+            tables[f"{ship}:{step:g}"] = e["controller"]
+        else:
+            missing.append((ship, step))
+    if missing:
+        _progress(f"benchmark: tuning pid-cell for {len(missing)} ship × step case(s) (cached in {folder})", quiet)
+        for (ship, step), res in zip(missing, _pool_map(_tune_one, missing, workers), strict=True):
+            doc = {"key": _key(_tune_key(ship, step)), "ship": ship, "step_deg": step, **res}
+            atomic_write_text(folder / f"{ship}-{step:g}.json", json.dumps(json_clean(doc, True), indent=1) + "\n")
+            tables[f"{ship}:{step:g}"] = res["controller"]
+    return tables
+
+
+# ---------------------------------------------------------------------------------------------
+# the plan and the run
+# ---------------------------------------------------------------------------------------------
+
+
+def _label(spec: str) -> str:
+    """A controller's name on the leaderboard: its preset name, or the file name without extension."""
+    p = Path(spec)
+    if spec.startswith(("sb3:", "callable:")):
+        return spec.split(":", 1)[0] + ":" + Path(spec.split(":", 1)[1]).stem
+    return p.stem if p.suffix or p.exists() else spec
+
+
+def benchmark_plan(
+    cells: list[BenchCell], controllers: tuple[str, ...], seeds: int, pid_tables: dict[str, dict[str, Any]]
+) -> SweepPlan:
+    """One grid point per (controller, cell), ``seeds`` seeds each."""
+    points = []
+    labels = [_label(c) for c in controllers]
+    if len(set(labels)) != len(labels):
+        raise ConfigError("--controllers", ",".join(controllers), "two controllers have the same name")
+    for ctrl, label in zip(controllers, labels, strict=True):
+        for cell in cells:
+            table: Any = ctrl
+            if ctrl == "pid-cell":
+                table = pid_tables[f"{cell.ship}:{_tune_step(cell):g}"]
+            spec = RunSpec.create(
+                table,
+                scenario=cell.scenario,
+                ship=cell.ship,
+                rudder=BENCH_RUDDER,
+                disturbance="default",
+                dt_s=BENCH_DT_S,
+            )
+            params = {"controller": label, "ship": cell.ship, "manoeuvre": cell.manoeuvre}
+            points.append(SweepPoint(len(points), params, spec))
+    return SweepPlan("benchmark", tuple(range(seeds)), tuple(points), ("controller", "ship", "manoeuvre"), BAND)
+
+
+def parse_controllers(text: str | None) -> tuple[str, ...]:
+    """``--controllers a,b,c`` (default :data:`DEFAULT_CONTROLLERS`); each is checked by building it."""
+    if text is None:
+        return DEFAULT_CONTROLLERS
+    items = [t.strip() for t in text.split(",")]
+    if not items or any(not t for t in items):
+        raise ConfigError("--controllers", text, "must be a comma-separated list of controller names or files")
+    for t in items:
+        if t != "pid-cell":
+            RunSpec.create(t, rudder=BENCH_RUDDER)  # a clear error here, not in a worker
+    return tuple(dict.fromkeys(items))
+
+
+def benchmark(
+    out: str | Path,
+    *,
+    controllers: tuple[str, ...] = DEFAULT_CONTROLLERS,
+    quick: bool = False,
+    seeds: int | None = None,
+    workers: int = 1,
+    dask: str | None = None,
+    engine: str = "compiled",
+    quiet: bool = False,
+) -> dict[str, Any]:
+    """Run the benchmark into ``out`` and write the leaderboard; return a summary (files, timings)."""
+    from .report.leaderboard import write_leaderboard
+    from .sweep import run_sweep
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    n = seeds if seeds is not None else (QUICK_SEEDS if quick else SEEDS)
+    cells = default_cells(quick)
+    bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
+    t_bounds = time.monotonic() - t0
+    tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet) if "pid-cell" in controllers else {}
+    t_tune = time.monotonic() - t0 - t_bounds
+    plan = benchmark_plan(cells, controllers, n, tables)
+    s = run_sweep(plan, out, engine=engine, workers=workers, dask=dask, quiet=quiet)
+    keys = {spec.key(): p for p, spec in plan.runs()}
+    with RunStore(out / "runs.sqlite", create=False) as store:
+        stored = [r for r in store.runs(keys) if r["run_key"] in keys]
+    files = write_leaderboard(out, plan, stored, bounds, cells)
+    elapsed = time.monotonic() - t0
+    summary = {
+        "quick": quick,
+        "seeds": n,
+        "cells": len(cells),
+        "controllers": list(controllers),
+        "runs": s["runs"],
+        "ran": s["ran"],
+        "elapsed_s": elapsed,
+        "bounds_s": t_bounds,
+        "tune_s": t_tune,
+        "runs_s": s["elapsed_s"],
+        "files": ["runs.sqlite", "bounds.json", *files],
+    }
+    atomic_write_text(out / "summary.json", json.dumps(json_clean(summary, True), indent=2) + "\n")
+    return summary

@@ -1,0 +1,213 @@
+"""The benchmark's leaderboard: tables, CSV and heatmap from the stored runs and the bounds (no simulation).
+
+Per run (one seed of one controller on one cell):
+
+- ``settling ÷ bound``: the sum over the cell's legs of the ±2 % settling time, divided by the sum of
+  the legs' time-optimal settle bounds (∞ if a leg never settles, or the run failed or diverged);
+- ``overshoot``: the largest overshoot of any leg, in % of its step, against the set-point;
+- ``IAE`` [rad·s] and ``rudder travel`` [deg]: summed over the legs.
+
+Per cell: the median over seeds of each (and the share of seeds that settled). Per controller: the
+geometric mean over cells of the median ratio (a cell that never settles counts as if it settled at
+the end of its window: Σ windows ÷ Σ bounds), the worst cell, and the share of cells whose median run
+settles with a median overshoot ≤ 5 %.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..io import atomic_write_text, write_csv
+from .figures import plot_heatmap
+
+__all__ = ["LEADERBOARD_COLUMNS", "cell_rows", "controller_lines", "write_leaderboard"]
+
+#: Overshoot limit of a "good" cell [%].
+OVERSHOOT_LIMIT_PCT = 5.0
+
+LEADERBOARD_COLUMNS = (
+    "controller",
+    "cell",
+    "ship",
+    "manoeuvre",
+    "bound_s",
+    "seeds",
+    "settling_ratio_median",
+    "settling_ratio_p10",
+    "settling_ratio_p90",
+    "overshoot_pct_median",
+    "iae_rad_s_median",
+    "rudder_travel_deg_median",
+    "settled_share",
+    "settled",
+)
+
+
+def _run_metrics(run: dict[str, Any], bound_sum: float) -> dict[str, float]:
+    legs = run.get("legs") or []
+    if run.get("status") != "ok" or not legs:
+        return {"ratio": math.inf, "overshoot": math.nan, "iae": math.nan, "travel": math.nan}
+    st = [leg["settling_time_s"] for leg in legs]
+    ratio = sum(st) / bound_sum if all(math.isfinite(x) for x in st) else math.inf
+    return {
+        "ratio": ratio,
+        "overshoot": max(leg["overshoot_cmd_pct"] for leg in legs),
+        "iae": sum(leg["iae_rad_s"] for leg in legs),
+        "travel": sum(leg["rudder_travel_deg"] for leg in legs),
+    }
+
+
+def _median(x: list[float]) -> float:
+    v = np.array([a for a in x if not math.isnan(a)], dtype=float)
+    return float(np.median(v)) if v.size else math.nan
+
+
+def _pct(x: list[float], q: float) -> float:
+    v = np.array([a for a in x if not math.isnan(a)], dtype=float)
+    return float(np.percentile(v, q)) if v.size else math.nan
+
+
+def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cells) -> list[dict[str, Any]]:
+    """One row per (controller, cell) with the medians of :data:`LEADERBOARD_COLUMNS`."""
+    by_cell = {c.name: c for c in cells}
+    runs: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in stored:
+        p = r["params"]
+        runs.setdefault((p["controller"], f"{p['ship']}/{p['manoeuvre']}"), []).append(r)
+    rows = []
+    for point in plan.points:
+        p = point.params
+        cell = by_cell[f"{p['ship']}/{p['manoeuvre']}"]
+        bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.steps_deg())
+        ms = [_run_metrics(r, bsum) for r in runs.get((p["controller"], cell.name), [])]
+        ratios = [m["ratio"] for m in ms]
+        med = _median(ratios)
+        rows.append(
+            {
+                "controller": p["controller"],
+                "cell": cell.name,
+                "ship": cell.ship,
+                "manoeuvre": cell.manoeuvre,
+                "bound_s": bsum,
+                "seeds": len(ms),
+                "settling_ratio_median": med,
+                "settling_ratio_p10": _pct(ratios, 10),
+                "settling_ratio_p90": _pct(ratios, 90),
+                "overshoot_pct_median": _median([m["overshoot"] for m in ms]),
+                "iae_rad_s_median": _median([m["iae"] for m in ms]),
+                "rudder_travel_deg_median": _median([m["travel"] for m in ms]),
+                "settled_share": (sum(math.isfinite(x) for x in ratios) / len(ratios)) if ratios else math.nan,
+                "settled": bool(ms) and math.isfinite(med),
+                "_cap": sum(cell.windows_s()) / bsum,
+            }
+        )
+    return rows
+
+
+def controller_lines(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per controller: geometric mean of the cell ratios, worst cell, share of good cells (see module docstring)."""
+    out = []
+    for name in dict.fromkeys(r["controller"] for r in rows):
+        mine = [r for r in rows if r["controller"] == name]
+        capped = [min(r["settling_ratio_median"], r["_cap"]) for r in mine]
+        worst = max(mine, key=lambda r: r["settling_ratio_median"])
+        good = [r for r in mine if r["settled"] and r["overshoot_pct_median"] <= OVERSHOOT_LIMIT_PCT]
+        out.append(
+            {
+                "controller": name,
+                "geomean_ratio": float(np.exp(np.mean(np.log(capped)))),
+                "worst_ratio": worst["settling_ratio_median"],
+                "worst_cell": worst["cell"],
+                "good_share": len(good) / len(mine),
+                "cells": len(mine),
+                "unsettled_cells": sum(not r["settled"] for r in mine),
+            }
+        )
+    return sorted(out, key=lambda d: d["geomean_ratio"])
+
+
+def _fmt_ratio(x: float) -> str:
+    return "∞" if math.isinf(x) else ("–" if math.isnan(x) else f"{x:.2f}")
+
+
+def _mark(r: dict[str, Any]) -> str:
+    if not r["settled"]:
+        return "∞"
+    return "×" if r["overshoot_pct_median"] > OVERSHOOT_LIMIT_PCT else ""
+
+
+def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dict[str, float], cells) -> list[str]:
+    """Write leaderboard.md/.csv, controllers.csv, heatmap.png and heatmap.csv into ``out``; return the names."""
+    rows = cell_rows(plan, stored, bounds, cells)
+    lines = controller_lines(rows)
+    write_csv(out / "leaderboard.csv", LEADERBOARD_COLUMNS, ([r[c] for c in LEADERBOARD_COLUMNS] for r in rows))
+    cols = ("controller", "geomean_ratio", "worst_ratio", "worst_cell", "good_share", "cells", "unsettled_cells")
+    write_csv(out / "controllers.csv", cols, ([d[c] for c in cols] for d in lines))
+    names = [d["controller"] for d in lines]
+    cell_names = [c.name for c in cells]
+    by = {(r["controller"], r["cell"]): r for r in rows}
+    n_seeds = len(plan.seeds)
+    md = [
+        "# Benchmark leaderboard",
+        "",
+        f"{len({c.ship for c in cells})} ships × {len({c.manoeuvre for c in cells})} manoeuvres = {len(cells)} cells, "
+        f"{n_seeds} seeds each, `fast` rudder (35°, 7 °/s), default noise, dt = 0.05 s. "
+        "Settling ÷ bound: ±2 % settling time over the time-optimal settle bound (sums over legs); "
+        "definitions in docs/benchmark.md.",
+        "",
+        "## Per controller",
+        "",
+        "| controller | geometric mean of settling ÷ bound | worst cell | cells settled with overshoot ≤ 5 % |",
+        "|---|---|---|---|",
+    ]
+    for d in lines:
+        md.append(
+            f"| `{d['controller']}` | {d['geomean_ratio']:.3f} | {_fmt_ratio(d['worst_ratio'])} ({d['worst_cell']}) "
+            f"| {100 * d['good_share']:.0f} % ({round(d['good_share'] * d['cells'])}/{d['cells']}) |"
+        )
+    md += [
+        "",
+        "## Per cell",
+        "",
+        "Median over seeds of settling ÷ bound; × median overshoot above 5 %; ∞ the median run never settles.",
+        "",
+        "| cell | bound [s] | " + " | ".join(f"`{n}`" for n in names) + " |",
+        "|---|---|" + "---|" * len(names),
+    ]
+    for cn in cell_names:
+        any_row = by[(names[0], cn)]
+        cells_txt = []
+        for n in names:
+            r = by[(n, cn)]
+            m = _mark(r)
+            cells_txt.append(_fmt_ratio(r["settling_ratio_median"]) + (f" {m}" if m == "×" else ""))
+        md.append(f"| {cn} | {any_row['bound_s']:.1f} | " + " | ".join(cells_txt) + " |")
+    atomic_write_text(out / "leaderboard.md", "\n".join(md) + "\n")
+    # heatmap: controllers (best first) × cells grouped by ship
+    vals = np.array([[by[(n, cn)]["settling_ratio_median"] for cn in cell_names] for n in names])
+    marks = [[_mark(by[(n, cn)]) for cn in cell_names] for n in names]
+    groups = []
+    for ship in dict.fromkeys(c.ship for c in cells):
+        idx = [i for i, c in enumerate(cells) if c.ship == ship]
+        groups.append((ship, idx[0], idx[-1]))
+    plot_heatmap(
+        vals,
+        names,
+        [c.manoeuvre for c in cells],
+        marks,
+        out / "heatmap.png",
+        title="settling time ÷ time-optimal bound (median over seeds; × overshoot > 5 %, ∞ never settles)",
+        colorbar_label="settling ÷ bound",
+        groups=groups,
+    )
+    write_csv(
+        out / "heatmap.csv",
+        ("controller", "cell", "settling_ratio_median", "overshoot_pct_median", "mark"),
+        ([n, cn, by[(n, cn)]["settling_ratio_median"], by[(n, cn)]["overshoot_pct_median"], _mark(by[(n, cn)])]
+         for n in names for cn in cell_names),
+    )
+    return ["leaderboard.md", "leaderboard.csv", "controllers.csv", "heatmap.png", "heatmap.csv"]
