@@ -240,8 +240,23 @@ def _build_mpc(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> 
     return MPCController(cfg, ctx, model.A, model.B)
 
 
+def _build_policy(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    from .policy import policy_from_mapping
+
+    return policy_from_mapping(params, ctx)
+
+
+def _policy_hook(spec: str, ship: ShipModel, rudder: RudderLimits, period: float | None) -> Controller | None:
+    from .policy import policy_from_spec
+
+    table = policy_from_spec(spec)
+    return None if table is None else controller_from_mapping(table, ship, rudder, period)
+
+
 register_family("adhdp", _build_adhdp)
 register_family("mpc", _build_mpc)
+register_family("policy", _build_policy)
+register_spec_hook(_policy_hook)
 register_family("rbf", _build_rbf)
 register_family("parallel", _build_parallel)
 

@@ -1,6 +1,7 @@
 """Gymnasium integration (optional extra ``gym``).
 
-Importing this package registers ``adpilot/HeadingControl-v0``::
+Importing this package registers ``adpilot/HeadingControl-v0`` (the paper's task) and
+``adpilot/HeadingControl-v1`` (realistic defaults for reinforcement learning)::
 
     import gymnasium as gym
     import adpilot.envs  # noqa: F401
@@ -20,6 +21,25 @@ from .heading import HeadingControlEnv
 __all__ = ["HeadingControlEnv", "TrialStats", "train_on_env"]
 
 ENV_ID = "adpilot/HeadingControl-v0"
+#: Realistic defaults for reinforcement learning: the fast rudder, the normalised observation (with the
+#: applied rudder and ∫e), random course changes of 5–180° from a random heading, 300 s episodes of
+#: 600 steps, the |e| reward.
+ENV_ID_V1 = "adpilot/HeadingControl-v1"
+V1_KWARGS = {
+    "rudder": "fast",
+    "observation": "normalised",
+    "include_integral": True,
+    "reward": "abs-error",
+    "random_setpoints": True,
+    "legs": 1,
+    "duration_s": 300.0,
+    "dt": 0.05,
+    "control_period_s": 0.5,
+}
 
 if ENV_ID not in gym.registry:
     gym.register(id=ENV_ID, entry_point="adpilot.envs.heading:HeadingControlEnv")
+if ENV_ID_V1 not in gym.registry:
+    gym.register(
+        id=ENV_ID_V1, entry_point="adpilot.envs.heading:HeadingControlEnv", kwargs=V1_KWARGS, max_episode_steps=600
+    )

@@ -1,17 +1,30 @@
-"""``adpilot/HeadingControl-v0``: the paper's heading-control task as a Gymnasium environment.
+"""Heading control as a Gymnasium environment: ``adpilot/HeadingControl-v0`` (the paper) and ``-v1`` (for RL).
 
-- Observation: ``[e, ė]`` (float32; e = wrap(rin − ψ) ∈ [−π, π] [rad], ė = −r clipped to ±2 rad/s),
-  as the paper's controllers see it (Section 3).
-- Action: normalised rudder a ∈ [−1, 1] (float32, shape (1,)); the rudder command is
-  δ_c = a · rudder_scale [rad] (the rudder's angle limit, or ``unlimited_rudder_scale_rad`` for the
-  unlimited rudder), then the actuator applies rate/angle limits. The sign convention is the
-  plant's (paper: positive rudder turns to negative heading): the agent must learn it.
-- Reward: −γ with γ = (4e + 4ė)² the paper's utility (eq 28), at each control step.
-- Episode: the scenario's duration (``truncated``); ``terminated`` is never set (no failure state).
+- Observation: see :mod:`adpilot.control.observation`. ``observation="paper"`` (v0): ``[e, ė]``
+  (float32, rad and rad/s); ``"normalised"`` (v1): ``[e/π, ė/0.02, δ/δ_max, ∫e dt/30]`` (+ ``v`` with
+  ``include_sway``), clipped to ±5: the applied rudder makes the rate-limited task Markov, the
+  integral lets a policy remove a steady offset.
+- Action: normalised rudder a ∈ [−1, 1] (float32, shape (1,)); the command is δ_c = a · rudder_scale
+  [rad] (the rudder's angle limit, or ``unlimited_rudder_scale_rad`` for the unlimited rudder), then
+  the actuator applies its rate and angle limits. The sign convention is the plant's (paper: positive
+  rudder turns to negative heading): the agent must learn it.
+- Reward (``reward``): ``"eq28"`` −(4e + 4ė)², the paper's utility (default of v0; it barely notices
+  a steady offset); ``"abs-error"`` −|e|/π per step (a steady offset costs in proportion); ``"band"``
+  −1 per step while the heading is outside ±2 % of the present leg's step around the set-point, 0
+  inside (the return is minus the time spent outside the band: the settling objective).
+- Episodes: the scenario's duration (``truncated``); ``terminated`` is never set. With
+  ``random_setpoints`` each episode starts at a random heading (±180°) and gets ``legs`` random course
+  changes of ``step_range_deg`` (both directions), one per ``duration_s / legs``; with
+  ``random_ships`` the ship is drawn from :data:`adpilot.ship.fleet.FLEET` (or ``ships``) per episode.
+  Both are drawn from the env's ``np_random``.
+- Noise: ``reset(seed=s)`` draws the episode's noise exactly as ``simulate(..., seed=s)`` does (the
+  first generator of ``SeedSequence(s)``), so an agent and a controller can be compared on the same
+  disturbance; without a seed the episode seed is drawn from ``np_random``.
+- ``info``: ``t``, ``heading_rad``, ``rudder_rad``, ``setpoint_rad``, ``error_rad``, ``ship``; at the
+  end of an episode also ``legs`` (the per-leg metrics of :func:`adpilot.metrics.leg_metrics`).
 
 The environment steps the simulator's own :class:`~adpilot.sim.episode.Episode` (the reference
-engine's plant, actuator, set-point schedule and noise): there is no second simulator. The noise
-of each episode is drawn at ``reset`` from the environment's ``np_random``.
+engine's plant, actuator, set-point schedule and noise): there is no second simulator.
 """
 
 from __future__ import annotations
@@ -25,29 +38,33 @@ from gymnasium import spaces
 
 from ..actuator import rudder_preset
 from ..control.base import rudder_scale, utility_eq28
+from ..control.observation import ObservationSpec, observation_vector
 from ..disturbance import disturbance_preset
-from ..scenarios import get_scenario
+from ..errors import ConfigError
+from ..scenarios import Scenario, get_scenario
 from ..ship import ShipModel, load_particulars
-from ..sim.episode import Episode
-from ..sim.plant import check_run_size
+from ..ship.fleet import FLEET, fleet_ship
+from ..sim.episode import Episode, build_result
+from ..sim.plant import MAX_SEED, check_run_size, spawn_generators
 
-__all__ = ["HeadingControlEnv"]
+__all__ = ["REWARDS", "HeadingControlEnv"]
 
-#: |ė| bound of the observation space [rad/s] (observations are clipped to it).
-OBS_RATE_LIMIT = 2.0
+REWARDS = ("eq28", "abs-error", "band")
+#: the ±band of the "band" reward (fraction of the leg's step)
+BAND = 0.02
 
 
 class HeadingControlEnv(gym.Env):
-    """Heading control of the paper's ship (see module docstring).
+    """Heading control of a ship (see module docstring).
 
     Parameters
     ----------
     scenario : str
-        Scenario name or TOML path (default ``turn-90``).
+        Scenario name or TOML path (default ``turn-90``); ignored with ``random_setpoints``.
     rudder : str
         ``unlimited``, ``fast`` or ``solas``.
     particulars : str or None
-        TOML file with the ship; the paper's Table 1 by default.
+        A fleet ship name or a TOML file; the paper's Table 1 by default.
     disturbance : str
         Disturbance preset (``default`` or ``none``).
     dt : float
@@ -56,6 +73,22 @@ class HeadingControlEnv(gym.Env):
         Time per environment step [s] (a multiple of ``dt``).
     unlimited_rudder_scale_rad : float
         |δ| for |a| = 1 with the unlimited rudder [rad].
+    observation : {"paper", "normalised"}
+    include_integral, include_sway : bool
+        Extra entries of the normalised observation.
+    reward : {"eq28", "abs-error", "band"}
+    random_setpoints : bool
+        Draw the start heading and the course changes per episode.
+    legs : int
+        Course changes per episode (with ``random_setpoints``).
+    step_range_deg : (float, float)
+        Range of |course change| [deg].
+    duration_s : float
+        Episode length with ``random_setpoints`` [s].
+    random_ships : bool
+        Draw the ship from ``ships`` per episode.
+    ships : tuple of str, optional
+        Fleet names to draw from (default: all of :data:`FLEET`).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
@@ -69,56 +102,136 @@ class HeadingControlEnv(gym.Env):
         dt: float = 0.05,
         control_period_s: float = 0.5,
         unlimited_rudder_scale_rad: float = 10.0,
+        observation: str = "paper",
+        include_integral: bool = True,
+        include_sway: bool = False,
+        reward: str = "eq28",
+        random_setpoints: bool = False,
+        legs: int = 1,
+        step_range_deg: tuple[float, float] = (5.0, 180.0),
+        duration_s: float = 300.0,
+        random_ships: bool = False,
+        ships: tuple[str, ...] | None = None,
     ) -> None:
-        self.ship = ShipModel(load_particulars(particulars)) if particulars else ShipModel()
-        self.scenario = get_scenario(scenario)
+        if particulars is None:
+            self.ship = ShipModel()
+        elif particulars in FLEET:
+            self.ship = ShipModel(FLEET[particulars])
+        else:
+            self.ship = ShipModel(load_particulars(particulars))
+        self.ship_name = particulars or "paper"
         self.rudder = rudder_preset(rudder)
         self.noise = disturbance_preset(disturbance)
+        if reward not in REWARDS:
+            raise ConfigError("reward", reward, f"must be one of {list(REWARDS)}")
+        self.reward_kind = reward
+        self.obs_spec = ObservationSpec(observation, include_integral, include_sway)
+        self.random_setpoints = bool(random_setpoints)
+        if not (isinstance(legs, int) and 1 <= legs <= 100):
+            raise ConfigError("legs", legs, "must be an integer in [1, 100]")
+        lo, hi = (float(x) for x in step_range_deg)
+        if not (0.0 < lo <= hi <= 360.0):
+            raise ConfigError("step_range_deg", list(step_range_deg), "must satisfy 0 < LOW <= HIGH <= 360")
+        self.legs, self.step_range_deg, self.duration_s = legs, (lo, hi), float(duration_s)
+        self.random_ships = bool(random_ships)
+        self.ships = tuple(ships) if ships else tuple(FLEET)
+        for s in self.ships:
+            fleet_ship(s)
+        self.scenario = self._random_scenario(np.random.default_rng(0)) if self.random_setpoints else get_scenario(scenario)
         n = check_run_size(self.scenario, dt, control_period_s)
         self.dt = float(dt)
         self.control_period_s = float(control_period_s)
         self.substeps = round(control_period_s / dt)
-        self.scale = rudder_scale(self.rudder.max_angle_rad, unlimited_rudder_scale_rad)
+        self.unlimited_scale = float(unlimited_rudder_scale_rad)
+        self.scale = rudder_scale(self.rudder.max_angle_rad, self.unlimited_scale)
         self.n_steps = -(-n // self.substeps)
-        self.observation_space = spaces.Box(
-            np.array([-math.pi, -OBS_RATE_LIMIT], dtype=np.float32),
-            np.array([math.pi, OBS_RATE_LIMIT], dtype=np.float32),
-            dtype=np.float32,
-        )
+        low, high = self.obs_spec.bounds()
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._episode: Episode | None = None
 
+    # -- episode construction --------------------------------------------------------------------
+    def _random_scenario(self, rng: np.random.Generator) -> Scenario:
+        lo, hi = self.step_range_deg
+        start = float(rng.uniform(-180.0, 180.0))
+        pts = []
+        h = start
+        leg = self.duration_s / self.legs
+        for i in range(self.legs):
+            step = float(rng.uniform(lo, hi)) * (1.0 if rng.random() < 0.5 else -1.0)
+            h = h + step
+            if abs(h) > 360.0:  # stay inside the scenario's heading range
+                h -= math.copysign(360.0, h)
+            pts.append((i * leg, math.radians(h)))
+        return Scenario("random", tuple(pts), self.duration_s, math.radians(start))
+
     def _obs(self) -> np.ndarray:
         o = self._episode.observation()
-        edot = min(max(o.error_rate, -OBS_RATE_LIMIT), OBS_RATE_LIMIT)
-        return np.clip(
-            np.array([o.error, edot], dtype=np.float32), self.observation_space.low, self.observation_space.high
-        )
+        return observation_vector(self.obs_spec, o.error, o.error_rate, self._episode.applied, self._integral, o.sway, self.scale)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # noqa: D102
         super().reset(seed=seed)
-        # the same episode machinery as the simulator; the noise of the whole episode comes from np_random
+        if self.random_ships:
+            self.ship_name = self.ships[int(self.np_random.integers(len(self.ships)))]
+            self.ship = ShipModel(FLEET[self.ship_name])
+        if self.random_setpoints:
+            self.scenario = self._random_scenario(self.np_random)
+        ep_seed = seed if seed is not None else int(self.np_random.integers(0, MAX_SEED))
+        rng_noise, _ = spawn_generators(ep_seed, 2)  # the same split as simulate(seed=ep_seed)
         self._episode = Episode(
-            self.ship,
-            self.scenario,
-            self.rudder,
-            self.noise,
-            self.dt,
-            self.control_period_s,
-            "zoh",
-            self.np_random,
+            self.ship, self.scenario, self.rudder, self.noise, self.dt, self.control_period_s, "zoh", rng_noise
         )
-        return self._obs(), {"t": 0.0}
+        self._integral = 0.0
+        self._leg_step = self._step_of_leg(0)
+        return self._obs(), self._info()
+
+    def _step_of_leg(self, k: int) -> float:
+        """|step| of the leg the sample k belongs to [rad]."""
+        t = k * self.dt
+        prev = self.scenario.initial_heading_rad
+        step = 0.0
+        for t0, _, target in self.scenario.legs:
+            if t0 > t + 1e-12:
+                break
+            step = abs(target - prev)
+            prev = target
+        return step
+
+    def _info(self) -> dict[str, Any]:
+        ep = self._episode
+        k = ep.k
+        o = ep.observation()
+        return {
+            "t": ep.t,
+            "heading_rad": float(ep.psi[k]),
+            "rudder_rad": ep.applied,
+            "setpoint_rad": float(o.reference),
+            "error_rad": float(o.error),
+            "ship": self.ship_name,
+        }
 
     def step(self, action):  # noqa: D102
         if self._episode is None:
             raise RuntimeError("call reset() before step()")
         a = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
         ep = self._episode
+        e_before = ep.observation().error
         ep.advance(a * self.scale)
-        obs = self._obs()
-        reward = -utility_eq28(float(obs[0]), float(obs[1]))
+        self._integral += e_before * self.control_period_s
+        o = ep.observation()
+        if self.reward_kind == "eq28":
+            reward = -utility_eq28(o.error, o.error_rate)
+        elif self.reward_kind == "abs-error":
+            reward = -abs(o.error) / math.pi
+        else:
+            self._leg_step = self._step_of_leg(ep.k)
+            reward = -1.0 if abs(o.error) > BAND * max(self._leg_step, 1e-9) else 0.0
         truncated = ep.done
-        k = ep.k
-        info = {"t": ep.t, "heading_rad": float(ep.psi[k]), "rudder_rad": ep.applied}
-        return obs, float(reward), False, truncated, info
+        info = self._info()
+        if truncated:
+            from ..metrics import leg_metrics
+
+            X, ref, cmd, app = ep.arrays(ep.n)
+            res = build_result(X, ref, cmd, app, ep.dt, self.scenario, 0, {}, {}, [], "python")
+            info["legs"] = [{k: v for k, v in leg.items() if k != "reasons"} for leg in leg_metrics(res)]
+        return self._obs(), float(reward), False, truncated, info

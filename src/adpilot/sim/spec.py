@@ -73,12 +73,19 @@ def _resolve_controller(value: Any) -> dict[str, Any]:
     if isinstance(value, dict):
         return copy.deepcopy(value)
     if not isinstance(value, str) or not value.strip():
-        raise ConfigError("controller", value, "must be a preset name, a preset .toml, a saved .npz or a table")
+        raise ConfigError(
+            "controller", value, "must be a preset name, a preset .toml, a saved .npz, sb3:/callable: or a table"
+        )
     if value in CONTROLLER_PRESETS:
         family, params, period = CONTROLLER_PRESETS[value]
         return {"type": family, "control_period_s": period, **copy.deepcopy(params)}
     if value.endswith(".npz"):
         return {"saved": value, "sha256": _sha256(value)}
+    from ..control.policy import policy_from_spec
+
+    table = policy_from_spec(value)
+    if table is not None:
+        return table
     if value.endswith(".toml") or Path(value).is_file():
         return dict(load_controller_preset(value))
     raise ConfigError("controller", value, f"unknown controller; allowed: {sorted(CONTROLLER_PRESETS)} or a file")
