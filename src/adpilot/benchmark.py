@@ -216,7 +216,11 @@ def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: 
     missing = []
     for ship, step in need:
         e = entries.get(f"{ship}:{step:g}")
-        if isinstance(e, dict) and e.get("key") == _key(_bound_key(ship, step)) and isinstance(e.get("settle_in_band_s"), float):
+        if (
+            isinstance(e, dict)
+            and e.get("key") == _key(_bound_key(ship, step))
+            and isinstance(e.get("settle_in_band_s"), float)
+        ):
             out_map[f"{ship}:{step:g}"] = e["settle_in_band_s"]
         else:
             missing.append((ship, step))
@@ -307,7 +311,11 @@ def cell_pid_tables(
     missing = []
     for ship, step in need:
         e = _read_json(folder / f"{ship}-{step:g}.json")
-        if isinstance(e, dict) and e.get("key") == _key(_tune_key(ship, step)) and isinstance(e.get("controller"), dict):
+        if (
+            isinstance(e, dict)
+            and e.get("key") == _key(_tune_key(ship, step))
+            and isinstance(e.get("controller"), dict)
+        ):
             tables[f"{ship}:{step:g}"] = e["controller"]
         else:
             missing.append((ship, step))
@@ -326,11 +334,16 @@ def cell_pid_tables(
 
 
 def _label(spec: str) -> str:
-    """A controller's name on the leaderboard: its preset name, or the file name without extension."""
-    p = Path(spec)
-    if spec.startswith(("sb3:", "callable:")):
-        return spec.split(":", 1)[0] + ":" + Path(spec.split(":", 1)[1]).stem
-    return p.stem if p.suffix or p.exists() else spec
+    """A controller's name on the leaderboard.
+
+    The name in its table (a preset's, a file's, ``callable:FN``, ``sb3:STEM``), else the file name
+    without extension.
+    """
+    if spec == "pid-cell":
+        return spec
+    table = RunSpec.create(spec, rudder=BENCH_RUDDER).to_dict()["controller"]
+    name = table.get("name") if isinstance(table, dict) else None
+    return name if isinstance(name, str) and name else Path(spec).stem
 
 
 def benchmark_plan(
@@ -382,8 +395,12 @@ def benchmark(
     dask: str | None = None,
     engine: str = "compiled",
     quiet: bool = False,
+    cells: list[BenchCell] | None = None,
 ) -> dict[str, Any]:
-    """Run the benchmark into ``out`` and write the leaderboard; return a summary (files, timings)."""
+    """Run the benchmark into ``out`` and write the leaderboard; return a summary (files, timings).
+
+    ``cells`` replaces the default cells (:func:`default_cells`), e.g. for a study of one ship.
+    """
     from .report.leaderboard import write_leaderboard
     from .sweep import run_sweep
 
@@ -391,7 +408,7 @@ def benchmark(
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     n = seeds if seeds is not None else (QUICK_SEEDS if quick else SEEDS)
-    cells = default_cells(quick)
+    cells = list(cells) if cells is not None else default_cells(quick)
     bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
     t_bounds = time.monotonic() - t0
     tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet) if "pid-cell" in controllers else {}

@@ -94,8 +94,16 @@ def test_matches_osqp_when_installed():
     solver = osqp.OSQP()
     A = sparse.csc_matrix(np.vstack([G, np.eye(10)]))
     solver.setup(
-        P=sparse.csc_matrix(np.triu(H)), q=q, A=A, l=np.concatenate([np.full(15, -np.inf), lb]),
-        u=np.concatenate([h, ub]), verbose=False, eps_abs=1e-10, eps_rel=1e-10, max_iter=100000, polishing=True,
+        P=sparse.csc_matrix(np.triu(H)),
+        q=q,
+        A=A,
+        l=np.concatenate([np.full(15, -np.inf), lb]),
+        u=np.concatenate([h, ub]),
+        verbose=False,
+        eps_abs=1e-10,
+        eps_rel=1e-10,
+        max_iter=100000,
+        polishing=True,
     )
     ref = solver.solve().x
     np.testing.assert_allclose(x, ref, atol=1e-5)

@@ -98,3 +98,90 @@ def test_train_on_env_is_deterministic_and_rejects_discrete():
 
     with pytest.raises(ConfigError, match="Box"):
         train_on_env(gym.make("CartPole-v1"), cfg, n_trials=1)
+
+
+def test_v1_has_realistic_defaults_and_passes_the_checkers():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("adpilot/HeadingControl-v1")
+    assert env.spec.max_episode_steps == 600
+    u = env.unwrapped
+    assert u.rudder.name == "fast" and u.obs_spec.layout == "normalised" and u.observation_space.shape == (4,)
+    check_env(u, skip_render_check=True)
+
+
+def test_v1_random_setpoints_are_seeded_and_cover_both_directions():
+    env = gym.make("adpilot/HeadingControl-v1").unwrapped
+    steps = []
+    for s in range(20):
+        env.reset(seed=s)
+        sc = env.scenario
+        steps.append(np.degrees(sc.setpoints[0][1] - sc.initial_heading_rad))
+    env.reset(seed=3)
+    again = np.degrees(env.scenario.setpoints[0][1] - env.scenario.initial_heading_rad)
+    assert again == steps[3]
+    mags = np.abs(np.array(steps)) % 360
+    assert min(steps) < 0 < max(steps) and np.all((mags >= 5 - 1e-9) & (mags <= 180 + 1e-9))
+
+
+def test_random_ships_are_drawn_per_episode():
+    env = gym.make("adpilot/HeadingControl-v1", random_ships=True).unwrapped
+    names = set()
+    for s in range(12):
+        _, info = env.reset(seed=s)
+        names.add(info["ship"])
+    assert len(names) >= 4
+
+
+def test_env_and_simulate_see_the_same_noise_and_the_same_policy_acts_identically():
+    # the same callable policy, driven through the env and through simulate() with the same seed
+    from adpilot.sim import RunSpec, run
+    from tests.helpers import policies
+
+    scen = {"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 30.0}]}
+    spec = RunSpec.create("callable:tests.helpers.policies:pd", scenario=scen, rudder="fast", dt_s=0.05, seed=11)
+    res = run(spec, "python")
+    env = gym.make(
+        "adpilot/HeadingControl-v0", rudder="fast", observation="normalised", dt=0.05, control_period_s=0.5
+    ).unwrapped
+    env.scenario = spec.scenario
+    obs, _ = env.reset(seed=11)
+    headings = []
+    done = False
+    while not done:
+        obs, _, _, done, info = env.step(np.array([policies.pd(obs)], dtype=np.float32))
+        headings.append(info["heading_rad"])
+    np.testing.assert_allclose(headings, res.states[10::10, 2], rtol=0, atol=1e-12)
+    from adpilot.metrics import leg_metrics
+
+    want = leg_metrics(res)[0]
+    assert info["legs"][0]["settling_time_s"] == pytest.approx(want["settling_time_s"], nan_ok=True)
+    assert info["legs"][0]["iae_rad_s"] == pytest.approx(want["iae_rad_s"], rel=1e-9)
+
+
+@pytest.mark.parametrize("reward", ["eq28", "abs-error", "band"])
+def test_reward_options(reward):
+    env = gym.make("adpilot/HeadingControl-v1", reward=reward, disturbance="none").unwrapped
+    env.reset(seed=0)
+    _, r, *_ = env.step(np.array([0.0], dtype=np.float32))
+    e = env._episode.observation().error
+    if reward == "abs-error":
+        assert r == pytest.approx(-abs(e) / np.pi)
+    elif reward == "band":
+        assert r == -1.0  # just after a course change of ≥ 5° the heading is outside the ±2 % band
+    else:
+        assert r <= 0.0
+
+
+def test_bad_env_options_are_one_line_errors():
+    from adpilot.errors import ConfigError
+
+    for kw in (
+        {"reward": "fun"},
+        {"observation": "pixels"},
+        {"legs": 0},
+        {"step_range_deg": (0.0, 10.0)},
+        {"ships": ("titanic",)},
+    ):
+        with pytest.raises(ConfigError):
+            gym.make("adpilot/HeadingControl-v1", **kw)

@@ -300,7 +300,10 @@ class _QP:
 
         nb = self.nb
         free = self.Sz[0] @ z0
-        c_up, c_lo = (limit if side > 0 or (side and inside) else _FAR), (limit if side < 0 or (side and inside) else _FAR)
+        c_up, c_lo = (
+            (limit if side > 0 or (side and inside) else _FAR),
+            (limit if side < 0 or (side and inside) else _FAR),
+        )
         h = np.concatenate([c_up - free, c_lo + free])
         q = np.concatenate([self.Q2 @ z0, [self.cfg.overshoot_penalty * self.scale]])
         lb = np.full(self.nv, -self.amax - delta0)

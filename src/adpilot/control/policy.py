@@ -75,7 +75,9 @@ def _load_callable(ref: str):
     try:
         mod = importlib.import_module(mod_name)
     except Exception as exc:  # ImportError, or an error raised by the module
-        raise ConfigError("controller.callable", ref, f"cannot import {mod_name!r} ({type(exc).__name__}: {exc})") from None
+        raise ConfigError(
+            "controller.callable", ref, f"cannot import {mod_name!r} ({type(exc).__name__}: {exc})"
+        ) from None
     fn = getattr(mod, fn_name, None)
     if not callable(fn):
         raise ConfigError("controller.callable", ref, f"{mod_name!r} has no callable {fn_name!r}")
@@ -90,7 +92,9 @@ def _load_sb3(path_text: str, algo: str, sha: str | None):
         raise ConfigError("controller.sb3", path_text, "file not found (a stable-baselines3 model .zip)")
     digest = _sha256(path)
     if sha is not None and sha != digest:
-        raise ConfigError("controller.sb3", path_text, f"has changed since the run was specified (sha256 {digest[:12]}…)")
+        raise ConfigError(
+            "controller.sb3", path_text, f"has changed since the run was specified (sha256 {digest[:12]}…)"
+        )
     try:
         import stable_baselines3 as sb3
     except ImportError:

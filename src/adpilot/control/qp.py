@@ -35,7 +35,7 @@ def _max_step(v: np.ndarray, dv: np.ndarray) -> float:
 
 
 def _chol_solve(Lc: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x with Lc Lcᵀ x = b (forward then back substitution)."""
+    """X with Lc Lcᵀ x = b (forward then back substitution)."""
     n = b.shape[0]
     y = np.empty(n)
     for i in range(n):
@@ -109,7 +109,7 @@ def _solve_qp(
     Gt = np.ascontiguousarray(G.T)
     status = 1
     it = 0
-    for it in range(max_iter):
+    for it in range(max_iter):  # noqa: B007 - the count is returned
         Dx = _diff(x, nc)
         rd = H @ x + q + Gt @ z - zl + zu + _diff_t(zcu - zcl, n)
         rp = G @ x + s - h
@@ -188,7 +188,12 @@ def _solve_qp(
                 min(min(_max_step(sl, dsl), _max_step(zl, dzl)), min(_max_step(su, dsu), _max_step(zu, dzu))),
             )
             if nc > 0:
-                a = min(a, min(min(_max_step(scl, dscl), _max_step(zcl, dzcl)), min(_max_step(scu, dscu), _max_step(zcu, dzcu))))
+                a = min(
+                    a,
+                    min(
+                        min(_max_step(scl, dscl), _max_step(zcl, dzcl)), min(_max_step(scu, dscu), _max_step(zcu, dzcu))
+                    ),
+                )
             if phase == 0:
                 mu_aff = (
                     (s + a * ds) @ (z + a * dz)
@@ -252,8 +257,11 @@ def solve_qp(
     H : ndarray (n, n)
         Symmetric positive (semi-)definite.
     q : ndarray (n,)
+        Linear term.
     G : ndarray (m, n)
+        Inequality rows (m may be 0).
     h : ndarray (m,)
+        Right-hand sides.
     lb, ub : ndarray (n,), optional
         Finite bounds on x (default ±1e8); bounds cost nothing per iteration beyond a diagonal.
     chain_lo, chain_hi : ndarray (k,), optional
@@ -262,6 +270,7 @@ def solve_qp(
     tol : float
         Stopping tolerance on the scaled residuals and the duality measure sᵀz/m.
     max_iter : int
+        Iteration limit (status "max-iterations" when reached; the last iterate is returned).
 
     Returns
     -------

@@ -137,7 +137,9 @@ class HeadingControlEnv(gym.Env):
         self.ships = tuple(ships) if ships else tuple(FLEET)
         for s in self.ships:
             fleet_ship(s)
-        self.scenario = self._random_scenario(np.random.default_rng(0)) if self.random_setpoints else get_scenario(scenario)
+        self.scenario = (
+            self._random_scenario(np.random.default_rng(0)) if self.random_setpoints else get_scenario(scenario)
+        )
         n = check_run_size(self.scenario, dt, control_period_s)
         self.dt = float(dt)
         self.control_period_s = float(control_period_s)
@@ -167,7 +169,9 @@ class HeadingControlEnv(gym.Env):
 
     def _obs(self) -> np.ndarray:
         o = self._episode.observation()
-        return observation_vector(self.obs_spec, o.error, o.error_rate, self._episode.applied, self._integral, o.sway, self.scale)
+        return observation_vector(
+            self.obs_spec, o.error, o.error_rate, self._episode.applied, self._integral, o.sway, self.scale
+        )
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):  # noqa: D102
         super().reset(seed=seed)

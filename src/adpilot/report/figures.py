@@ -202,11 +202,13 @@ def plot_heatmap(
         for i in range(len(rows)):
             for j in range(len(cols)):
                 raw = float(values[i][j])
-                txt = marks[i][j] if not numbers else (f"{raw:.2f}" if np.isfinite(raw) else "") + (
-                    f" {marks[i][j]}" if marks[i][j] else ""
+                txt = (
+                    marks[i][j]
+                    if not numbers
+                    else (f"{raw:.2f}" if np.isfinite(raw) else "") + (f" {marks[i][j]}" if marks[i][j] else "")
                 )
                 if txt.strip():
-                    dark = v[i, j] > vmax ** 0.5
+                    dark = v[i, j] > vmax**0.5
                     ax.text(j, i, txt.strip(), ha="center", va="center", fontsize=7, color="white" if dark else "black")
         top = ax.secondary_xaxis("top")
         top.set_xticks([(a + b) / 2.0 for _, a, b in groups], [g for g, _, _ in groups], fontsize=8)

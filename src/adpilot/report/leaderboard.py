@@ -67,8 +67,12 @@ def _median(x: list[float]) -> float:
 
 
 def _pct(x: list[float], q: float) -> float:
+    """Percentile that keeps ∞ (an unsettled seed) as ∞ instead of producing NaN."""
     v = np.array([a for a in x if not math.isnan(a)], dtype=float)
-    return float(np.percentile(v, q)) if v.size else math.nan
+    if not v.size:
+        return math.nan
+    p = float(np.percentile(np.where(np.isinf(v), 1e300, v), q))
+    return math.inf if p >= 1e299 else p
 
 
 def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cells) -> list[dict[str, Any]]:
@@ -207,7 +211,10 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
     write_csv(
         out / "heatmap.csv",
         ("controller", "cell", "settling_ratio_median", "overshoot_pct_median", "mark"),
-        ([n, cn, by[(n, cn)]["settling_ratio_median"], by[(n, cn)]["overshoot_pct_median"], _mark(by[(n, cn)])]
-         for n in names for cn in cell_names),
+        (
+            [n, cn, by[(n, cn)]["settling_ratio_median"], by[(n, cn)]["overshoot_pct_median"], _mark(by[(n, cn)])]
+            for n in names
+            for cn in cell_names
+        ),
     )
     return ["leaderboard.md", "leaderboard.csv", "controllers.csv", "heatmap.png", "heatmap.csv"]

@@ -1,0 +1,158 @@
+"""adpilot benchmark: the cells, the cached bounds and tunes, the leaderboard's numbers, resume, errors."""
+
+import csv
+import json
+import math
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from adpilot import benchmark as bm
+from adpilot.benchmark import MANOEUVRES, BenchCell, bench_bounds, benchmark, default_cells
+from adpilot.bound import min_time_settle_in_band
+from adpilot.cli import main
+from adpilot.metrics import leg_metrics
+from adpilot.ship import ShipModel
+from adpilot.ship.fleet import FLEET
+from adpilot.sim import RunSpec, run
+from tests.procs import stored
+
+
+def test_the_cells_are_every_ship_times_every_manoeuvre():
+    cells = default_cells()
+    assert len(cells) == len(FLEET) * len(MANOEUVRES) == 72
+    river = BenchCell("paper", "river-port")
+    assert river.steps_deg() == [90.0, 90.0, 90.0] and river.windows_s() == [200.0, 200.0, 200.0]
+    assert BenchCell("slow", "port-10").steps_deg() == [10.0]
+    assert [c.name for c in default_cells(quick=True)][:2] == ["paper/stbd-10", "paper/port-90"]
+
+
+def test_bounds_are_computed_once_and_a_damaged_cache_is_rebuilt(tmp_path, monkeypatch):
+    cells = [BenchCell("paper", "stbd-30"), BenchCell("paper", "port-30")]
+    b = bench_bounds(tmp_path, cells, quiet=True)
+    assert list(b) == ["paper:30"]  # one LP for both directions
+    assert b["paper:30"] == pytest.approx(32.4, abs=0.3)  # docs/baselines.md-style value for 30°
+
+    def boom(item):
+        raise AssertionError("recomputed")
+
+    monkeypatch.setattr(bm, "_compute_bound", boom)
+    assert bench_bounds(tmp_path, cells, quiet=True) == b
+    (tmp_path / "bounds.json").write_text("{not json")
+    monkeypatch.undo()
+    assert bench_bounds(tmp_path, cells, quiet=True) == b
+
+
+def test_the_per_cell_pid_is_tuned_once_and_is_feasible(tmp_path, monkeypatch):
+    cells = [BenchCell("fast", "stbd-30")]
+    tables = bm.cell_pid_tables(tmp_path, cells, quiet=True)
+    doc = json.loads((tmp_path / "tuned" / "fast-30.json").read_text())
+    assert doc["feasible"] and tables["fast:30"]["type"] == "pid"
+    monkeypatch.setattr(bm, "_tune_one", lambda item: (_ for _ in ()).throw(AssertionError("retuned")))
+    assert bm.cell_pid_tables(tmp_path, cells, quiet=True) == tables
+
+
+def _leaderboard(out):
+    with (out / "leaderboard.csv").open() as f:
+        return {(r["controller"], r["cell"]): r for r in csv.DictReader(f)}
+
+
+def test_leaderboard_numbers_match_an_independent_computation(tmp_path):
+    cell = BenchCell("paper", "stbd-30")
+    ctrls = ("mpc", "callable:tests.helpers.policies:pd")
+    benchmark(tmp_path, controllers=ctrls, cells=[cell], seeds=1, workers=1, quiet=True)
+    rows = _leaderboard(tmp_path)
+    ship = ShipModel()
+    bound = min_time_settle_in_band(ship.A, ship.B, 0.0, math.radians(30), math.radians(35), math.radians(7)).time_s
+    spec = RunSpec.create("mpc", scenario=cell.scenario, rudder="fast", dt_s=0.05, seed=0)
+    m = leg_metrics(run(spec, "python"))[0]
+    r = rows[("mpc", "paper/stbd-30")]
+    assert float(r["bound_s"]) == pytest.approx(bound)
+    assert float(r["settling_ratio_median"]) == pytest.approx(m["settling_time_s"] / bound)
+    assert float(r["overshoot_pct_median"]) == pytest.approx(m["overshoot_cmd_pct"])
+    assert ("callable:pd", "paper/stbd-30") in rows  # a plain callable on the leaderboard
+    md = (tmp_path / "leaderboard.md").read_text()
+    assert "`mpc`" in md and "`callable:pd`" in md
+    assert (tmp_path / "heatmap.png").stat().st_size > 10_000
+    lines = {r["controller"]: r for r in csv.DictReader((tmp_path / "controllers.csv").open())}
+    assert float(lines["mpc"]["geomean_ratio"]) == pytest.approx(m["settling_time_s"] / bound)
+
+
+def test_an_sb3_model_appears_on_the_leaderboard(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    import adpilot.envs  # noqa: F401
+
+    model = SAC("MlpPolicy", gym.make("adpilot/HeadingControl-v1"), seed=0, device="cpu", learning_starts=10)
+    model.learn(total_timesteps=20)
+    model.save(tmp_path / "agent.zip")
+    out = tmp_path / "bench"
+    code = main(
+        [
+            "benchmark",
+            "--out",
+            str(out),
+            "--controllers",
+            f"pid-tuned,sb3:{tmp_path / 'agent.zip'}",
+            "--quick",
+            "--seeds",
+            "1",
+            "--workers",
+            "1",
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    with (out / "controllers.csv").open() as f:
+        names = [r["controller"] for r in csv.DictReader(f)]
+    assert sorted(names) == ["pid-tuned", "sb3:agent"]
+
+
+@pytest.mark.parametrize(
+    "value, msg",
+    [("nope", "unknown controller"), ("mpc,,pid-tuned", "comma-separated"), ("mpc,mpc.toml", "")],
+)
+def test_bad_controller_lists_exit_2_with_one_line(tmp_path, capsys, value, msg):
+    code = main(["benchmark", "--out", str(tmp_path / "o"), "--controllers", value, "--quick", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("adpilot: error:") and err.count("\n") == 1 and msg in err
+
+
+def test_killed_benchmark_resumes_and_stores_every_run_once(tmp_path):
+    out = tmp_path / "b"
+    cmd = [
+        sys.executable,
+        "-m",
+        "adpilot",
+        "benchmark",
+        "--out",
+        str(out),
+        "--quick",
+        "--controllers",
+        "mpc",
+        "--workers",
+        "1",
+        "--quiet",
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        t0 = time.monotonic()
+        while stored(out / "runs.sqlite") < 3 and proc.poll() is None and time.monotonic() - t0 < 300:
+            time.sleep(0.2)
+        assert proc.poll() is None, "finished before it could be killed"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    partial = stored(out / "runs.sqlite")
+    assert 3 <= partial < 12
+    done = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert stored(out / "runs.sqlite") == 12 and f"{partial} stored, {12 - partial} to run" in done.stderr
+    assert (out / "leaderboard.md").exists()
