@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 OUT    ?= results
 SEEDS  ?= 20
 
-.PHONY: reproduce reproduce-quick test lint bench clean
+.PHONY: reproduce reproduce-quick benchmark benchmark-quick test lint bench clean
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,13 @@ reproduce: $(VENV)/.core
 reproduce-quick: $(VENV)/.core
 	$(BIN)/adpilot reproduce --out $(OUT)-quick --quick
 
+# the heading-control benchmark: 9 ships × 8 manoeuvres × the baselines, leaderboard and heatmap
+benchmark: $(VENV)/.core
+	$(BIN)/adpilot benchmark --out $(OUT)-benchmark
+
+benchmark-quick: $(VENV)/.core
+	$(BIN)/adpilot benchmark --out $(OUT)-benchmark-quick --quick
+
 test: $(VENV)/.dev
 	$(BIN)/python -m pytest
 
@@ -45,4 +52,4 @@ bench: $(VENV)/.bench
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) results results-quick .pytest_cache
+	rm -rf $(VENV) results results-quick results-benchmark results-benchmark-quick .pytest_cache

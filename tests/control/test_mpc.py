@@ -56,7 +56,7 @@ def test_rls_without_forgetting_equals_batch_least_squares():
 
 def test_default_blocks_cover_the_horizon():
     b = default_blocks(300)
-    assert sum(b) == 300 and len(b) == 62 and b[:20] == (1,) * 20
+    assert sum(b) == 300 and len(b) == 33 and b[:12] == (1,) * 12
     assert sum(default_blocks(7)) == 7
 
 

@@ -11,7 +11,8 @@ from adpilot.sim import RunSpec, compiled_available, run, run_batch
 
 pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 
-PRESETS = sorted(CONTROLLER_PRESETS)
+#: families with a kernel (MPC runs on the reference engine by design: its QP is not compiled)
+PRESETS = sorted(p for p, (family, _, _) in CONTROLLER_PRESETS.items() if family != "mpc")
 RUDDERS = ("unlimited", "fast")
 
 
@@ -43,6 +44,12 @@ def test_compiled_engine_matches_the_reference(preset, rudder, scenario):
         assert np.array_equal(fin, np.isfinite(w)), k
         if fin.any():
             _close(v[fin], w[fin])
+
+
+def test_families_without_a_kernel_run_on_the_reference_engine_silently(capfd):
+    spec = RunSpec.create("mpc", scenario="turn-90", rudder="fast", seed=1)
+    assert run(spec, "compiled").engine == "python"
+    assert "notice" not in capfd.readouterr().err
 
 
 def _learning_specs():

@@ -8,7 +8,7 @@ At every control instant (period T, default 0.5 s) the controller solves the qua
     \quad\text{s.t.}\quad |\Delta_j| \le \dot\delta_{\max} T,\;\; |\delta_j| \le \delta_{\max},
 
 over a horizon of ``horizon_s`` (150 s): Δ_j is the change of rudder angle per period, held over a
-*move block* of ℓ_j periods (one period each for the first 20, then 2, 5 and 10: 62 moves cover
+*move block* of ℓ_j periods (one period each for the first 12, then 2, 4 and 30: 33 moves cover
 300 periods), ψ̃ = ψ − ψ_ref the heading error and r the yaw rate at the end of each block,
 δ_j the rudder angle there. The first move is applied (receding horizon): the command is
 δ_0 + Δ_0, which the rate-limited rudder reaches within the period. The rudder is a model state
@@ -34,7 +34,7 @@ from the identified model every ``update_every`` periods. (An ARX model of the y
 which needs no sway measurement, was tried first: with the default noise its state, built from
 differences of noisy yaw rates, made even the exact model settle 1.2× the bound instead of 1.02×.)
 
-The QP (62 moves + 1 slack, 311 rows) is solved by the project's dense interior-point solver
+The QP (33 moves + 1 slack) is solved by the project's dense interior-point solver
 :func:`adpilot.control.qp.solve_qp` (compiled with numba), pinned by tests to the KKT conditions
 and to SciPy. Why not OSQP or Clarabel: see docs/benchmark.md (ADMM needs thousands of
 iterations on this badly scaled problem; Clarabel is accurate but takes ~10 ms per solve).
@@ -65,9 +65,14 @@ _MODELS = ("known", "nominal")
 
 
 def default_blocks(n_periods: int) -> tuple[int, ...]:
-    """Move blocks covering ``n_periods``: 20 × 1, 10 × 2, 12 × 5, then 10s (the last one shortened)."""
+    """Move blocks covering ``n_periods``: 12 × 1, 6 × 2, 6 × 4, then 30s (the last one shortened).
+
+    At 0.5 s and 150 s: 33 moves, fine for the first 6 s and 30 periods (15 s) each after 24 s (the
+    first move is the only one applied; 62 finer blocks gave the same settling times on all 27 turns
+    at twice the cost).
+    """
     out: list[int] = []
-    for count, length in ((20, 1), (10, 2), (12, 5), (10**9, 10)):
+    for count, length in ((12, 1), (6, 2), (6, 4), (10**9, 30)):
         for _ in range(count):
             left = n_periods - sum(out)
             if left <= 0:
@@ -362,8 +367,7 @@ class MPCController(Controller):
         self._side = 0.0
         self._limit = 0.0
         self._inside = False
-        if self._qp is not None:
-            self._qp.prev = None
+        self._qp = None  # rebuilt from the present model (an identified one is kept across episodes)
 
     def _ensure_qp(self) -> _QP:
         if self._qp is None:
