@@ -16,7 +16,11 @@ Rows (targets from issue 8, reported, not asserted):
 5. the first episode in a fresh process, numba cache cold and warm (target ≤ 1.5 s warm), against a
    fresh process on the reference engine;
 6. peak memory (max RSS) of the 1000-seed batch against a process that only imports adpilot;
-7. sweep throughput with 2 Dask workers against 1 (target ≥ 1.8×).
+7. sweep throughput with 2 Dask workers against 1 (target ≥ 1.8×);
+8. (issue 9) one MPC QP solve with the project's interior-point solver against OSQP and Clarabel on
+   the same QPs (captured from a 10° turn; each solver given the problem as it needs it), and
+   ``adpilot benchmark --quick`` end to end (target ≤ 60 s; the full benchmark's ≤ 10 min is measured
+   by ``make benchmark``, see the README).
 """
 
 from __future__ import annotations
@@ -261,6 +265,95 @@ def bench_dask(n_runs: int) -> None:
     )
 
 
+def bench_mpc() -> None:
+    import adpilot.control.qp as qpmod
+
+    captured = []
+    orig = qpmod.solve_qp
+
+    def capture(*a, **k):
+        captured.append((a, k))
+        return orig(*a, **k)
+
+    qpmod.solve_qp = capture
+    try:
+        scen = {"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 10.0}]}
+        run(RunSpec.create("mpc", scenario=scen, rudder="fast", dt_s=0.05, seed=0), "python")
+    finally:
+        qpmod.solve_qp = orig
+    probs = captured[::4]
+
+    def ours():
+        for a, k in probs:
+            orig(*a, **k)
+
+    t_ours = best_of(ours) / len(probs)
+    from scipy import sparse
+
+    def stacked(a):
+        H, q, G, h, lb, ub, clo, chi = a
+        n = len(q)
+        D = (np.eye(n) - np.eye(n, k=-1))[: len(clo)]
+        return H, q, np.vstack([G, np.eye(n), -np.eye(n), D, -D]), np.concatenate([h, ub, -lb, chi, -clo])
+
+    try:
+        import osqp
+
+        def run_osqp():
+            for a, _ in probs:
+                H, q, A, b = stacked(a)
+                s = osqp.OSQP()
+                s.setup(
+                    P=sparse.csc_matrix(np.triu(H)),
+                    q=q,
+                    A=sparse.csc_matrix(A),
+                    l=np.full(len(b), -np.inf),
+                    u=b,
+                    verbose=False,
+                    eps_abs=1e-6,
+                    eps_rel=1e-6,
+                    max_iter=4000,
+                )
+                s.solve()
+
+        row("one MPC QP solve (33 moves), interior point", t_ours, best_of(run_osqp, 1) / len(probs), "OSQP, cold")
+    except ImportError:
+        print("  (osqp not installed: row skipped)", file=sys.stderr)
+    try:
+        import clarabel
+
+        def run_clarabel():
+            st = clarabel.DefaultSettings()
+            st.verbose = False
+            for a, _ in probs:
+                H, q, A, b = stacked(a)
+                clarabel.DefaultSolver(
+                    sparse.csc_matrix(np.triu(H)), q, sparse.csc_matrix(A), b, [clarabel.NonnegativeConeT(len(b))], st
+                ).solve()
+
+        row("one MPC QP solve (33 moves), interior point", t_ours, best_of(run_clarabel, 1) / len(probs), "Clarabel")
+    except ImportError:
+        print("  (clarabel not installed: row skipped)", file=sys.stderr)
+
+
+def bench_benchmark_quick() -> None:
+    times = {}
+    for engine in ("compiled", "python"):
+        with tempfile.TemporaryDirectory() as d:
+            cmd = [sys.executable, "-m", "adpilot", "benchmark", "--out", d, "--quick", "--quiet", "--workers", "2"]
+            t0 = time.perf_counter()
+            subprocess.run([*cmd, "--engine", engine], check=True, capture_output=True)
+            times[engine] = time.perf_counter() - t0
+    row(
+        "`adpilot benchmark --quick` (72 runs; 4 bounds and 4 tunes computed)",
+        times["compiled"],
+        times["python"],
+        "--engine python",
+        "≤ 60 s",
+        times["compiled"] <= 60,
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast", action="store_true", help="smaller sizes (a smoke run of the benchmarks)")
@@ -272,6 +365,8 @@ def main() -> None:
     bench_memory(100 if a.fast else 1000)
     bench_dask(60 if a.fast else 300)
     bench_reproduce(3 if a.fast else 20)
+    bench_mpc()
+    bench_benchmark_quick()
     w = max(len(r[0]) for r in ROWS)
     print(f"\n| {'benchmark':{w}s} | ours | baseline | ratio | target | met |")
     print(f"|{'-' * (w + 2)}|---|---|---|---|---|")

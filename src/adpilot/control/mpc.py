@@ -117,6 +117,10 @@ class MPCConfig:
         constraint with an exact-penalty slack): on the far side of the set-point from the start
         of the leg, on both sides once the heading has come that close; 0 switches it off. Without
         it the quadratic cost overshoots by ~3 % and settles 1.3–1.9× the bound.
+    max_overshoot_deg : float
+        A cap on that limit [deg] (inf: none; default 0.3°): the noise moves the heading by a fraction
+        of a degree whatever the step, so on a large step 1 % leaves too little margin (on the slow
+        ship's 90° turn, 1 % alone let 2 of 5 seeds overshoot past the 2 % band: 1.21× the bound).
     overshoot_penalty : float
         Weight of the overshoot slack [1/rad] (large: the limit is kept whenever it can be).
     """
@@ -135,6 +139,7 @@ class MPCConfig:
     max_covariance_trace: float = 100.0
     update_every: int = 4
     max_overshoot_pct: float = 1.0
+    max_overshoot_deg: float = 0.3
     overshoot_penalty: float = 1000.0
 
     def __post_init__(self) -> None:
@@ -150,6 +155,8 @@ class MPCConfig:
         check_finite_positive("controller.max_covariance_trace", self.max_covariance_trace)
         check_int("controller.update_every", self.update_every, 1, 10_000)
         check_in_range("controller.max_overshoot_pct", self.max_overshoot_pct, 0.0, 100.0)
+        if not (isinstance(self.max_overshoot_deg, (int, float)) and self.max_overshoot_deg > 0):
+            raise ConfigError("controller.max_overshoot_deg", self.max_overshoot_deg, "must be > 0 (inf for no cap)")
         check_finite_positive("controller.overshoot_penalty", self.overshoot_penalty)
         if len(self.blocks) > 1000:
             raise ConfigError("controller.blocks", f"{len(self.blocks)} blocks", "at most 1000")
@@ -409,7 +416,7 @@ class MPCController(Controller):
             step = obs.error
             pct = self.cfg.max_overshoot_pct
             self._side = 0.0 if pct == 0.0 or abs(step) < 1e-9 else math.copysign(1.0, step)
-            self._limit = pct / 100.0 * abs(step)
+            self._limit = min(pct / 100.0 * abs(step), math.radians(self.cfg.max_overshoot_deg))
             self._inside = False
         if self._side and abs(obs.error) <= self._limit:
             self._inside = True
