@@ -156,3 +156,44 @@ def test_killed_benchmark_resumes_and_stores_every_run_once(tmp_path):
     assert done.returncode == 0, done.stderr
     assert stored(out / "runs.sqlite") == 12 and f"{partial} stored, {12 - partial} to run" in done.stderr
     assert (out / "leaderboard.md").exists()
+
+
+def test_leaderboard_aggregates_by_hand(tmp_path):
+    # synthetic stored runs: no simulation, every number checked by hand
+    from types import SimpleNamespace
+
+    from adpilot.report.leaderboard import cell_rows, controller_lines, write_leaderboard
+
+    cells = [BenchCell("paper", "stbd-10"), BenchCell("paper", "river-stbd")]
+    bounds = {"paper:10": 20.0, "paper:90": 60.0}
+    pts = [SimpleNamespace(params={"controller": "x", "ship": "paper", "manoeuvre": c.manoeuvre}) for c in cells]
+    plan = SimpleNamespace(points=pts, seeds=(0, 1, 2))
+
+    def leg(st, os_=1.0):
+        return {"settling_time_s": st, "overshoot_cmd_pct": os_, "iae_rad_s": 1.0, "rudder_travel_deg": 10.0}
+
+    def r(man, legs, status="ok"):
+        return {"params": {"controller": "x", "ship": "paper", "manoeuvre": man}, "legs": legs, "status": status}
+
+    stored = [
+        r("stbd-10", [leg(22.0)]),
+        r("stbd-10", [leg(24.0, 7.0)]),
+        r("stbd-10", [leg(30.0)], status="diverged"),
+        r("river-stbd", [leg(70.0), leg(math.nan), leg(60.0)]),
+        r("river-stbd", [leg(70.0), leg(80.0), leg(math.nan)]),
+        r("river-stbd", [leg(66.0), leg(66.0), leg(66.0)]),
+    ]
+    rows = cell_rows(plan, stored, bounds, cells)
+    a, b = rows
+    assert a["settling_ratio_median"] == pytest.approx(1.2)  # median of 1.1, 1.2, ∞ (diverged)
+    assert a["overshoot_pct_median"] == pytest.approx(4.0)  # median of 1, 7 (the diverged run has none)
+    assert a["settled_share"] == pytest.approx(2 / 3)
+    assert math.isinf(b["settling_ratio_median"]) and not b["settled"]  # two of three never settle
+    line = controller_lines(rows)[0]
+    # the unsettled river cell counts as Σ windows / Σ bounds = 600 / 180
+    assert line["geomean_ratio"] == pytest.approx(math.sqrt(1.2 * 600 / 180))
+    assert math.isinf(line["worst_ratio"]) and line["worst_cell"] == "paper/river-stbd" and line["good_share"] == 0.5
+    write_leaderboard(tmp_path, plan, stored, bounds, cells)
+    csv_rows = _leaderboard(tmp_path)
+    assert csv_rows[("x", "paper/river-stbd")]["settling_ratio_median"] == "inf"
+    assert "∞" in (tmp_path / "leaderboard.md").read_text()

@@ -134,6 +134,11 @@ def controller_lines(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return sorted(out, key=lambda d: d["geomean_ratio"])
 
 
+def _csv(v: Any) -> Any:
+    """A ratio of ∞ (never settled) is written as ``inf`` (NaN, no data, stays empty)."""
+    return "inf" if isinstance(v, float) and math.isinf(v) else v
+
+
 def _fmt_ratio(x: float) -> str:
     return "∞" if math.isinf(x) else ("–" if math.isnan(x) else f"{x:.2f}")
 
@@ -148,9 +153,9 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
     """Write leaderboard.md/.csv, controllers.csv, heatmap.png and heatmap.csv into ``out``; return the names."""
     rows = cell_rows(plan, stored, bounds, cells)
     lines = controller_lines(rows)
-    write_csv(out / "leaderboard.csv", LEADERBOARD_COLUMNS, ([r[c] for c in LEADERBOARD_COLUMNS] for r in rows))
+    write_csv(out / "leaderboard.csv", LEADERBOARD_COLUMNS, ([_csv(r[c]) for c in LEADERBOARD_COLUMNS] for r in rows))
     cols = ("controller", "geomean_ratio", "worst_ratio", "worst_cell", "good_share", "cells", "unsettled_cells")
-    write_csv(out / "controllers.csv", cols, ([d[c] for c in cols] for d in lines))
+    write_csv(out / "controllers.csv", cols, ([_csv(d[c]) for c in cols] for d in lines))
     names = [d["controller"] for d in lines]
     cell_names = [c.name for c in cells]
     by = {(r["controller"], r["cell"]): r for r in rows}
