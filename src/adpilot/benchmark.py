@@ -200,6 +200,27 @@ def _compute_bound(item: tuple[str, float]) -> dict[str, Any]:
     return {"settle_in_band_s": r.time_s, "tail_s": r.tail_s, "wall_s": time.monotonic() - t0}
 
 
+def _cached(need, lookup, compute, store, what: str, workers: int, quiet: bool) -> dict:
+    """``{item: value}`` for each item of ``need``, from the cache or computed on the pool.
+
+    ``lookup(item)`` gives the cached value (None if absent); the missing items are computed by
+    ``compute`` and kept by ``store(item, result) -> value``.
+    """
+    got: dict = {}
+    missing = []
+    for item in need:
+        v = lookup(item)
+        if v is None:
+            missing.append(item)
+        else:
+            got[item] = v
+    if missing:
+        _progress(f"benchmark: {what.format(n=len(missing))}", quiet)
+        for item, res in zip(missing, _pool_map(compute, missing, workers), strict=True):
+            got[item] = store(item, res)
+    return got
+
+
 def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False) -> dict[str, float]:
     """The settle-in-band bound [s] of every (ship, step) the cells need, keyed ``"ship:step"``.
 
@@ -211,26 +232,21 @@ def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: 
     entries = cached.get("entries", {}) if isinstance(cached, dict) and cached.get("v") == 1 else {}
     if path.exists() and not entries and not quiet:
         _progress(f"{path} is damaged or from another version; the bounds are recomputed", quiet)
-    need: list[tuple[str, float]] = sorted({(c.ship, s) for c in cells for s in c.steps_deg()})
-    out_map: dict[str, float] = {}
-    missing = []
-    for ship, step in need:
-        e = entries.get(f"{ship}:{step:g}")
-        if (
-            isinstance(e, dict)
-            and e.get("key") == _key(_bound_key(ship, step))
-            and isinstance(e.get("settle_in_band_s"), float)
-        ):
-            out_map[f"{ship}:{step:g}"] = e["settle_in_band_s"]
-        else:
-            missing.append((ship, step))
-    if missing:
-        _progress(f"benchmark: computing {len(missing)} time-optimal bound(s) (LP, cached in {path})", quiet)
-        for (ship, step), res in zip(missing, _pool_map(_compute_bound, missing, workers), strict=True):
-            entries[f"{ship}:{step:g}"] = {"key": _key(_bound_key(ship, step)), **res}
-            out_map[f"{ship}:{step:g}"] = res["settle_in_band_s"]
+
+    def lookup(item):
+        e = entries.get(f"{item[0]}:{item[1]:g}")
+        ok = isinstance(e, dict) and e.get("key") == _key(_bound_key(*item))
+        return e["settle_in_band_s"] if ok and isinstance(e.get("settle_in_band_s"), float) else None
+
+    def store(item, res):
+        entries[f"{item[0]}:{item[1]:g}"] = {"key": _key(_bound_key(*item)), **res}
         atomic_write_text(path, json.dumps(json_clean({"v": 1, "entries": entries}, True), indent=1) + "\n")
-    return out_map
+        return res["settle_in_band_s"]
+
+    need = sorted({(c.ship, s) for c in cells for s in c.steps_deg()})
+    what = f"computing {{n}} time-optimal bound(s) (LP, cached in {path})"
+    got = _cached(need, lookup, _compute_bound, store, what, workers, quiet)
+    return {f"{ship}:{step:g}": v for (ship, step), v in got.items()}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -306,26 +322,21 @@ def cell_pid_tables(
     """The ``pid-cell`` controller table of every (ship, step), keyed ``"ship:step"`` (cached in ``out/tuned``)."""
     folder = out / "tuned"
     folder.mkdir(parents=True, exist_ok=True)
+
+    def lookup(item):
+        e = _read_json(folder / f"{item[0]}-{item[1]:g}.json")
+        ok = isinstance(e, dict) and e.get("key") == _key(_tune_key(*item))
+        return e["controller"] if ok and isinstance(e.get("controller"), dict) else None
+
+    def store(item, res):
+        doc = {"key": _key(_tune_key(*item)), "ship": item[0], "step_deg": item[1], **res}
+        atomic_write_text(folder / f"{item[0]}-{item[1]:g}.json", json.dumps(json_clean(doc, True), indent=1) + "\n")
+        return res["controller"]
+
     need = sorted({(c.ship, _tune_step(c)) for c in cells})
-    tables: dict[str, dict[str, Any]] = {}
-    missing = []
-    for ship, step in need:
-        e = _read_json(folder / f"{ship}-{step:g}.json")
-        if (
-            isinstance(e, dict)
-            and e.get("key") == _key(_tune_key(ship, step))
-            and isinstance(e.get("controller"), dict)
-        ):
-            tables[f"{ship}:{step:g}"] = e["controller"]
-        else:
-            missing.append((ship, step))
-    if missing:
-        _progress(f"benchmark: tuning pid-cell for {len(missing)} ship × step case(s) (cached in {folder})", quiet)
-        for (ship, step), res in zip(missing, _pool_map(_tune_one, missing, workers), strict=True):
-            doc = {"key": _key(_tune_key(ship, step)), "ship": ship, "step_deg": step, **res}
-            atomic_write_text(folder / f"{ship}-{step:g}.json", json.dumps(json_clean(doc, True), indent=1) + "\n")
-            tables[f"{ship}:{step:g}"] = res["controller"]
-    return tables
+    what = f"tuning pid-cell for {{n}} ship × step case(s) (cached in {folder})"
+    got = _cached(need, lookup, _tune_one, store, what, workers, quiet)
+    return {f"{ship}:{step:g}": v for (ship, step), v in got.items()}
 
 
 # ---------------------------------------------------------------------------------------------

@@ -308,6 +308,18 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _executor_flags(s: argparse.ArgumentParser) -> None:
+    """--workers, --dask and --engine of the commands that run many runs."""
+    s.add_argument(
+        "--workers",
+        type=_count(256),
+        default=os.cpu_count() or 1,
+        help="worker processes (default: all cores); results do not depend on it",
+    )
+    s.add_argument("--dask", metavar="local|ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
+    _engine_flag(s)
+
+
 def _check_dask(value: str | None) -> None:
     """``--dask``: 'local', a scheduler address, or absent."""
     if value is not None and not (value == "local" or re.match(r"^(tcp|tls|inproc|ws|wss)://\S+$", value)):
@@ -595,28 +607,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--quick", action="store_true", help="2 ships × 3 manoeuvres × 2 seeds (the CI smoke run)")
     s.add_argument("--seeds", type=_count(1000), default=None, help="seeds per cell (default 5; quick: 2)")
-    s.add_argument(
-        "--workers",
-        type=_count(256),
-        default=os.cpu_count() or 1,
-        help="worker processes (default: all cores); results do not depend on it",
-    )
-    s.add_argument("--dask", metavar="local|ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
-    _engine_flag(s)
+    _executor_flags(s)
     s.add_argument("--quiet", action="store_true", help="no progress lines")
     s.set_defaults(func=cmd_benchmark, flags={})
 
     s = sub.add_parser("sweep", help="run a grid of runs × seeds (process pool or Dask) into DIR/runs.sqlite")
     s.add_argument("file", type=_path, metavar="FILE.toml", help="sweep file: [sweep] seeds, [base], [grid]")
     s.add_argument("--out", type=_path, required=True, metavar="DIR")
-    s.add_argument(
-        "--workers",
-        type=_count(256),
-        default=os.cpu_count() or 1,
-        help="worker processes (default: all cores); results do not depend on it",
-    )
-    s.add_argument("--dask", metavar="local|ADDRESS", help="run on Dask: 'local' (a LocalCluster) or tcp://HOST:PORT")
-    _engine_flag(s)
+    _executor_flags(s)
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_sweep, flags={})
 
