@@ -100,6 +100,9 @@ def _load_sb3(path_text: str, algo: str, sha: str | None):
     except ImportError:
         raise ConfigError("controller.sb3", path_text, "needs stable-baselines3: pip install 'adpilot[sb3]'") from None
     try:
+        import torch
+
+        torch.set_num_threads(1)  # one small MLP per control step: threads only contend (runs are parallel already)
         model = getattr(sb3, algo).load(str(path), device="cpu")
     except Exception as exc:  # a damaged or foreign file
         raise ConfigError(
@@ -154,6 +157,14 @@ class PolicyController(Controller):
         if not isinstance(self.name, str) or not self.name:
             raise ConfigError("controller.name", self.name, "must be a non-empty string")
         self.reset()
+
+    def __deepcopy__(self, memo: dict) -> PolicyController:
+        """A copy with its own episode state; the policy (a function or a deterministic model) is shared."""
+        new = object.__new__(PolicyController)
+        new.__dict__.update(self.__dict__)
+        new.begin_episode()
+        memo[id(self)] = new
+        return new
 
     def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
         self.begin_episode(rng)
