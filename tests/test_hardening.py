@@ -626,6 +626,8 @@ def test_random_bad_values_never_traceback(flag, value, capsys, tmp_path_factory
         return
     if isinstance(value, float) and flag == "--settling-band" and 0 < value < 1:
         return
+    if isinstance(value, float) and flag == "--control-period" and 1e-3 <= value <= 60:
+        return  # inside the allowed range (a valid period if it is a multiple of dt): not a bad value
     rc = main([*SIM, flag, v, "--out", str(out / "o")])
     cap = capsys.readouterr()
     assert rc == 2, (flag, v, cap.err)
