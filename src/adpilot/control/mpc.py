@@ -37,7 +37,7 @@ differences of noisy yaw rates, made even the exact model settle 1.2× the bound
 The QP (33 moves + 1 slack) is solved by the project's dense interior-point solver
 :func:`adpilot.control.qp.solve_qp` (compiled with numba), pinned by tests to the KKT conditions
 and to SciPy. Why not OSQP or Clarabel: see docs/benchmark.md (ADMM needs thousands of
-iterations on this badly scaled problem; Clarabel is accurate but takes ~10 ms per solve).
+iterations on this badly scaled problem; Clarabel is accurate but 7× slower here, 2.9 vs 0.4 ms).
 """
 
 from __future__ import annotations
