@@ -732,8 +732,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"adpilot: error: {short_text(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:  # e.g. --out names a file, or a folder that cannot be written
-        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
-        print(f"adpilot: error: cannot read or write{short_text(where)}: {exc.strerror or exc}", file=sys.stderr)
+        where = f" {short_text(str(exc.filename))}" if getattr(exc, "filename", None) else ""
+        print(f"adpilot: error: cannot read or write{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("adpilot: interrupted (finished runs are kept; run again to resume)", file=sys.stderr)
