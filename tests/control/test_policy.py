@@ -122,3 +122,16 @@ def test_a_damaged_sb3_file_is_a_clear_error(tmp_path):
     bad.write_bytes(b"not a zip")
     with pytest.raises(ConfigError, match="not a loadable SAC model"):
         RunSpec.create(f"sb3:{bad}", rudder="fast")
+
+
+def test_a_callable_policy_runs_through_reproduce(tmp_path):
+    import csv
+
+    from adpilot.reproduce import reproduce
+
+    reproduce(tmp_path, quick=True, quiet=True, workers=1, extra_controllers=("callable:tests.helpers.policies:pd",))
+    with (tmp_path / "table2.csv").open() as f:
+        rows = [r for r in csv.DictReader(f) if r["controller"] == "callable:tests.helpers.policies:pd"]
+    assert rows and {r["mode"] for r in rows} == {"realistic"}
+    settling = [r for r in rows if r["metric"] == "settling_time_s" and r["n_valid"] not in ("", "0")]
+    assert settling  # it settles on at least one leg: a real controller, scored like the others
