@@ -129,7 +129,7 @@ class MPCConfig:
     horizon_s: float = 150.0
     weight_heading: float = 1.0
     weight_yaw_rate: float = 0.0
-    weight_rudder_rate: float = 0.05
+    weight_rudder_rate: float = 0.045
     blocks: tuple[int, ...] = field(default_factory=tuple)
     model: str = "known"
     adaptive: bool = False
