@@ -37,3 +37,28 @@ def stored(db: Path) -> int:
             con.close()
     except sqlite3.OperationalError:
         return 0
+
+
+def kill_once_stored(cmd: list[str], db: Path, at_least: int, timeout: float = 300.0) -> int:
+    """Start ``cmd``, SIGKILL it once ``db`` holds ``at_least`` runs; return how many it stored.
+
+    Fails if the command finished before it could be killed.
+    """
+    import signal
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        t0 = time.monotonic()
+        while stored(db) < at_least and proc.poll() is None:
+            if time.monotonic() - t0 > timeout:
+                raise AssertionError("timed out")
+            time.sleep(0.1)
+        assert proc.poll() is None, "the command finished before it could be killed"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    return stored(db)

@@ -3,10 +3,8 @@
 import csv
 import json
 import math
-import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -18,7 +16,7 @@ from adpilot.metrics import leg_metrics
 from adpilot.ship import ShipModel
 from adpilot.ship.fleet import FLEET
 from adpilot.sim import RunSpec, run
-from tests.procs import stored
+from tests.procs import kill_once_stored, stored
 
 
 def test_the_cells_are_every_ship_times_every_manoeuvre():
@@ -139,18 +137,7 @@ def test_killed_benchmark_resumes_and_stores_every_run_once(tmp_path):
         "1",
         "--quiet",
     ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        t0 = time.monotonic()
-        while stored(out / "runs.sqlite") < 3 and proc.poll() is None and time.monotonic() - t0 < 300:
-            time.sleep(0.2)
-        assert proc.poll() is None, "finished before it could be killed"
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    partial = stored(out / "runs.sqlite")
+    partial = kill_once_stored(cmd, out / "runs.sqlite", 3)
     assert 3 <= partial < 12
     done = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr

@@ -18,7 +18,7 @@ from adpilot.cli import main
 from adpilot.store import RunStore
 from adpilot.sweep import load_sweep, plan_from_mapping, run_sweep, summarise
 
-from .procs import children, gone, stored
+from .procs import children, gone, kill_once_stored, stored
 
 SMALL = """
 [sweep]
@@ -276,20 +276,8 @@ def test_sigkill_mid_sweep_then_resume_stores_every_run_once(tmp_path, workers, 
     f = _write(tmp_path, SLOW)
     out = tmp_path / "killed"
     db = out / "runs.sqlite"
-    proc = subprocess.Popen(
-        _adpilot("sweep", str(f), "--out", str(out), "--workers", workers, "--engine", "python", "--quiet"),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-    )
-    try:
-        _wait_for(lambda: stored(db) >= 3 or proc.poll() is not None)
-        assert proc.poll() is None, "the sweep finished before it could be killed"
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    partial = stored(db)
+    cmd = _adpilot("sweep", str(f), "--out", str(out), "--workers", workers, "--engine", "python", "--quiet")
+    partial = kill_once_stored(cmd, db, 3)
     assert 3 <= partial < N_SLOW
     done = subprocess.run(
         _adpilot("sweep", str(f), "--out", str(out), "--workers", workers, "--engine", "python", "--quiet"),
