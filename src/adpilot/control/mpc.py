@@ -246,15 +246,14 @@ class _QP:
     missed the band on small turns, an interior-point method needs ~15 whatever the scaling.
     """
 
-    def __init__(self, F, G, psi_row, r_row, d_row, blocks, cfg: MPCConfig, T, max_angle, max_rate) -> None:
+    def __init__(self, F, G, psi_row, r_row, blocks, cfg: MPCConfig, T, max_angle, max_rate) -> None:
         self.blocks = np.asarray(blocks, dtype=float)
         nb = self.nb = len(blocks)
         self.nv = nb + 1
-        self.rows = (psi_row, r_row, d_row)
+        self.rows = (psi_row, r_row)
         self.cfg = cfg
         self.du = max_rate * T if math.isfinite(max_rate) else 1e6
         self.amax = max_angle if math.isfinite(max_angle) else 1e6
-        self.last_status = "solved"
         self._build(F, G)
 
     def _build(self, F: np.ndarray, G: np.ndarray) -> None:
@@ -267,7 +266,7 @@ class _QP:
             cache[ell] = (Fl, Gl)
         Zz = np.eye(n)
         Zu = np.zeros((n, self.nb))
-        psi_row, r_row, _ = self.rows
+        psi_row, r_row = self.rows
         Sz = np.zeros((2, self.nb, n))
         Su = np.zeros((2, self.nb, self.nb))
         for j, ell in enumerate(self.blocks.astype(int)):
@@ -326,7 +325,6 @@ class _QP:
         # solver's tolerances relative to the present error (near the set-point the cost is ~1e-4)
         kappa = 1.0 / max(float(np.max(np.abs(q[:nb]))), 1e-12)
         x, status, _ = solve_qp(self.P * kappa, q * kappa, self.G, h, lb, ub, -rate, rate, tol=1e-12)
-        self.last_status = status
         if status == "numerical-failure" or not np.all(np.isfinite(x)):
             return 0.0  # hold the present angle
         return float(np.clip(x[0] / self.blocks[0], -self.du, self.du))
@@ -353,12 +351,12 @@ class MPCController(Controller):
         self.reset()
 
     # --- model -----------------------------------------------------------------------------------
-    def _model(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    def _model(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
         if self.cfg.adaptive:
             F, G = model_from_theta(self.theta)
         else:
             F, G = foh_model(self.A, self.B, self.context.control_period_s)
-        return F, G, (np.eye(4)[2], np.eye(4)[1], np.eye(4)[3])
+        return F, G, (np.eye(4)[2], np.eye(4)[1])
 
     def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
         self.theta = None if self.theta0 is None else self.theta0.copy()
