@@ -284,16 +284,40 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     return 0
 
 
+def _floats(text: str, field: str, n: int) -> tuple[float, ...]:
+    try:
+        vals = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise ConfigError(field, text, f"must be {n} comma-separated numbers") from None
+    if len(vals) != n:
+        raise ConfigError(field, text, f"must be {n} comma-separated numbers")
+    return vals
+
+
+def _curriculum(args: argparse.Namespace):
+    from .ship.fleet import FLEET
+    from .train import Curriculum
+
+    ships = tuple(FLEET) if args.ships in (None, "all") else tuple(x.strip() for x in args.ships.split(","))
+    lo, hi = _floats(args.step_range_deg, "--step-range-deg", 2)
+    return Curriculum(ships=ships, step_range_deg=(lo, hi), legs=args.legs, leg_s=args.leg_s)
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     """``adpilot train``: pre-train a learning controller and save it."""
     from .disturbance import disturbance_preset
     from .scenarios import get_scenario
     from .train import train_controller
 
+    if (args.scenario is None) == (not args.curriculum):
+        raise ConfigError("--scenario", args.scenario, "give --scenario or --curriculum (one of them)")
+    if not args.curriculum and (args.ships is not None):
+        raise ConfigError("--ships", args.ships, "only with --curriculum")
     ship = _ship(args.particulars)
+    curriculum = _curriculum(args) if args.curriculum else None
     _, hist = train_controller(
         args.controller,
-        get_scenario(args.scenario),
+        get_scenario(args.scenario) if args.scenario is not None else None,
         ship=ship,
         rudder=_rudder(args.rudder),
         episodes=args.episodes,
@@ -303,8 +327,51 @@ def cmd_train(args: argparse.Namespace) -> int:
         disturbance=disturbance_preset(args.disturbance),
         quiet=args.quiet,
         engine=args.engine,
+        curriculum=curriculum,
+        dt=args.dt,
     )
-    print(f"trained {args.controller} for {len(hist)} episodes; saved to {args.out}")
+    wall = sum(h.get("wall_s", 0.0) for h in hist if isinstance(h, dict))
+    print(f"trained {args.controller} for {len(hist)} episodes ({wall:.1f} s of episodes); saved to {args.out}")
+    return 0
+
+
+def cmd_learning(args: argparse.Namespace) -> int:
+    """``adpilot learning``: learning curves of ADHDP (and SAC) from random weights."""
+    from .learning import learning_curves
+
+    s = learning_curves(
+        args.out,
+        seeds=args.seeds,
+        episodes=args.episodes,
+        eval_every=args.eval_every,
+        controller=args.controller,
+        sac=not args.no_sac,
+        workers=args.workers,
+        quiet=args.quiet,
+        engine=args.engine,
+    )
+    print(f"learning curves: {s['rows']} checkpoints in {s['adhdp_s'] + s['sac_s']:.1f} s into {args.out}")
+    return 0
+
+
+def cmd_adapt(args: argparse.Namespace) -> int:
+    """``adpilot adapt``: the online-adaptation scenarios (the ship changes mid-run)."""
+    from .learning import adaptation, adaptation_summary
+    from .sim import RunSpec
+
+    ctrls: dict[str, str] = {}
+    for item in args.controllers.split(","):
+        label, _, spec = item.strip().partition("=")
+        if not label or not spec:
+            raise ConfigError("--controllers", args.controllers, "must be LABEL=SPEC pairs separated by commas")
+        RunSpec.create(spec, rudder="fast")  # a clear error here
+        ctrls[label] = spec
+    rows = adaptation(args.out, ctrls, seeds=args.seeds, quiet=args.quiet, engine=args.engine)
+    for r in adaptation_summary(rows):
+        print(
+            f"{r['scenario']:14s} {r['controller']:16s} settling÷bound after {r['ratio_after_median']:.3f}, "
+            f"IAE {r['iae_after_median_rad_s']:.2f} rad·s, settled {100 * r['settled_share']:.0f} %"
+        )
     return 0
 
 
@@ -620,9 +687,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("train", help="pre-train a learning controller over episodes and save it (.npz)")
     s.add_argument(
-        "--controller", type=_name, required=True, help="learning controller preset (adhdp, parallel, rbf, ...)"
+        "--controller", type=_name, required=True, help="learning controller preset (adhdp-rl, adhdp, parallel, ...)"
     )
-    s.add_argument("--scenario", type=_name, required=True)
+    s.add_argument("--scenario", type=_name, help="repeat this scenario every episode (or use --curriculum)")
+    s.add_argument(
+        "--curriculum",
+        action="store_true",
+        help="random course changes (--step-range-deg, --legs, --leg-s) on random fleet ships (--ships)",
+    )
+    s.add_argument("--ships", help="fleet ships of the curriculum, comma-separated, or 'all' (default)")
+    s.add_argument("--step-range-deg", default="5,180", metavar="LO,HI", help="course changes of the curriculum")
+    s.add_argument("--legs", type=_count(100), default=2, help="course changes per curriculum episode")
+    s.add_argument("--leg-s", type=float, default=150.0, help="length of each curriculum leg [s]")
+    s.add_argument("--dt", type=float, help="integration step [s] (default: the run default)")
     s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
     s.add_argument("--episodes", type=_count(100_000), default=10)
     s.add_argument("--seed", type=_nonneg_int, default=0)
@@ -633,6 +710,30 @@ def build_parser() -> argparse.ArgumentParser:
     _engine_flag(s)
     s.add_argument("--out", type=_path, required=True, metavar="FILE.npz")
     s.set_defaults(func=cmd_train, flags={"out": "--out", "seed": "--seed"})
+
+    s = sub.add_parser("learning", help="learning curves from random weights: ADHDP and SAC over training seeds")
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.add_argument("--controller", type=_name, default="adhdp-rl")
+    s.add_argument("--seeds", type=_count(100), default=5)
+    s.add_argument("--episodes", type=_count(100_000), default=100)
+    s.add_argument("--eval-every", type=_count(100_000), default=20)
+    s.add_argument("--no-sac", action="store_true", help="ADHDP only (SAC needs the optional extra sb3)")
+    s.add_argument("--workers", type=_count(256), default=os.cpu_count() or 1)
+    s.add_argument("--quiet", action="store_true")
+    _engine_flag(s)
+    s.set_defaults(func=cmd_learning, flags={"out": "--out"})
+
+    s = sub.add_parser("adapt", help="online adaptation: the ship changes mid-run (speed, rudder, centre of gravity)")
+    s.add_argument("--out", type=_path, required=True, metavar="DIR")
+    s.add_argument(
+        "--controllers",
+        required=True,
+        help="LABEL=SPEC pairs, e.g. on=trained.npz,pid=pid-tuned (a saved controller, a preset or a file)",
+    )
+    s.add_argument("--seeds", type=_count(100), default=5)
+    s.add_argument("--quiet", action="store_true")
+    _engine_flag(s)
+    s.set_defaults(func=cmd_adapt, flags={"out": "--out"})
 
     s = sub.add_parser("bound", help="time-optimal bounds (LP): first reach, reach and stop, settle in band")
     s.add_argument("--particulars", type=_path, metavar="FILE")

@@ -11,12 +11,20 @@ Registered (paper Section 5.2):
 - ``turn-90-long``: S1 over 300 s (for a real rudder).
 - ``narrow-river-long``: S2 with 150 s legs (3 × 150 s).
 
+A scenario may change the ship during the run (``change``, for the online-adaptation
+experiments): from ``t_s`` on, the plant is the ship with the given particulars replaced, e.g.
+``speed_mps = 4.5`` (9 → 4.5 m/s), ``rudder_area_m2`` halved (rudder effectiveness halved), or
+``xg_m`` moved aft (centre of gravity shifted). The noise and the state carry over.
+
 TOML schema::
 
     [scenario]
     name = "dogleg"
     duration_s = 200.0
     initial_heading_deg = 0.0       # optional, default 0
+    [scenario.change]               # optional: the ship changes at t_s
+    t_s = 100.0
+    speed_mps = 4.5                 # any ship particular
     [[scenario.setpoint]]
     t_s = 0.0
     heading_deg = 45.0
@@ -41,8 +49,10 @@ __all__ = [
     "MAX_SETPOINTS",
     "SCENARIOS",
     "Scenario",
+    "ShipChange",
     "get_scenario",
     "load_scenario",
+    "random_scenario",
     "scenario_from_mapping",
 ]
 
@@ -52,6 +62,32 @@ MAX_DURATION_S = 100_000.0
 HEADING_RANGE_DEG = (-360.0, 360.0)
 #: Most set-points a scenario may have.
 MAX_SETPOINTS = 10_000
+
+
+@dataclass(frozen=True)
+class ShipChange:
+    """From ``t_s`` [s] on, the ship's particulars ``changes`` (``(name, value)`` pairs) are replaced."""
+
+    t_s: float
+    changes: tuple[tuple[str, float], ...]
+
+    def __post_init__(self) -> None:
+        from .ship.particulars import ShipParticulars
+
+        check_in_range("scenario.change.t_s", self.t_s, 0.0, MAX_DURATION_S, lo_open=True)
+        names = {f.name for f in __import__("dataclasses").fields(ShipParticulars)}
+        if not self.changes:
+            raise ConfigError("scenario.change", {}, f"must change at least one particular of {sorted(names)}")
+        for k, v in self.changes:
+            if k not in names:
+                raise ConfigError(f"scenario.change.{k}", v, f"unknown ship particular; allowed: {sorted(names)}")
+            _num(f"scenario.change.{k}", v)
+
+    def apply(self, particulars):
+        """The changed particulars (validated by :class:`~adpilot.ship.particulars.ShipParticulars`)."""
+        import dataclasses
+
+        return dataclasses.replace(particulars, **dict(self.changes))
 
 
 @dataclass(frozen=True)
@@ -67,12 +103,15 @@ class Scenario:
         Length of the run [s], greater than the last set-point time.
     initial_heading_rad : float
         Heading at t = 0 [rad].
+    change : ShipChange or None
+        A change of the ship during the run (module docstring).
     """
 
     name: str
     setpoints: tuple[tuple[float, float], ...]
     duration_s: float
     initial_heading_rad: float = 0.0
+    change: ShipChange | None = None
 
     def __post_init__(self) -> None:
         check_in_range("scenario.duration_s", self.duration_s, 0.0, MAX_DURATION_S, lo_open=True)
@@ -97,6 +136,8 @@ class Scenario:
             )
         for i, (_, h) in enumerate(self.setpoints):
             check_in_range(f"scenario.setpoint[{i}].heading_deg", math.degrees(h), *HEADING_RANGE_DEG)
+        if self.change is not None and not self.change.t_s < self.duration_s:
+            raise ConfigError("scenario.change.t_s", self.change.t_s, f"must be < duration_s {self.duration_s:g}")
 
     @property
     def legs(self) -> list[tuple[float, float, float]]:
@@ -109,12 +150,15 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """TOML-ready mapping (degrees at the edge)."""
-        return {
+        d: dict[str, Any] = {
             "name": self.name,
             "duration_s": self.duration_s,
             "initial_heading_deg": exact_degrees(self.initial_heading_rad),
             "setpoint": [{"t_s": t, "heading_deg": exact_degrees(h)} for t, h in self.setpoints],
         }
+        if self.change is not None:
+            d["change"] = {"t_s": self.change.t_s, **dict(self.change.changes)}
+        return d
 
 
 def _deg_setpoints(*pairs: tuple[float, float]) -> tuple[tuple[float, float], ...]:
@@ -141,7 +185,7 @@ def scenario_from_mapping(data: Any) -> Scenario:
     """Build a scenario from the ``[scenario]`` table of a TOML document."""
     if not isinstance(data, dict):
         raise ConfigError("scenario", data, "must be a table")
-    allowed = {"name", "duration_s", "initial_heading_deg", "setpoint"}
+    allowed = {"name", "duration_s", "initial_heading_deg", "setpoint", "change"}
     for k in data:
         if k not in allowed:
             raise ConfigError(f"scenario.{k}", data[k], f"unknown key; allowed: {sorted(allowed)}")
@@ -170,11 +214,21 @@ def scenario_from_mapping(data: Any) -> Scenario:
     name = data.get("name", "custom")
     if not isinstance(name, str) or not name:
         raise ConfigError("scenario.name", name, "must be a non-empty string")
+    change = None
+    if "change" in data:
+        ch = data["change"]
+        if not isinstance(ch, dict) or "t_s" not in ch:
+            raise ConfigError("scenario.change", ch, "must be a table with t_s and the particulars that change")
+        rest = {k: v for k, v in ch.items() if k != "t_s"}
+        change = ShipChange(
+            _num("scenario.change.t_s", ch["t_s"]), tuple((k, _num(f"scenario.change.{k}", v)) for k, v in rest.items())
+        )
     return Scenario(
         name=name,
         setpoints=tuple(pairs),
         duration_s=_num("scenario.duration_s", data["duration_s"]),
         initial_heading_rad=math.radians(_num("scenario.initial_heading_deg", data.get("initial_heading_deg", 0.0))),
+        change=change,
     )
 
 
@@ -195,3 +249,27 @@ def get_scenario(name_or_path: str) -> Scenario:
     if name_or_path.endswith(".toml") or Path(name_or_path).exists():
         return load_scenario(name_or_path)
     raise ConfigError("scenario", name_or_path, f"unknown scenario; allowed: {sorted(SCENARIOS)} or a .toml file")
+
+
+def random_scenario(
+    rng, step_range_deg: tuple[float, float], legs: int, duration_s: float, name: str = "random"
+) -> Scenario:
+    """A random course-change sequence (start heading uniform in ±180°, then ``legs`` set-points).
+
+    One set-point every ``duration_s / legs`` s, each a step of |size| uniform in ``step_range_deg`` [deg] to
+    either side (headings kept inside :data:`HEADING_RANGE_DEG`). Drawn from the generator ``rng``.
+
+    Used by the Gymnasium env's random set-points and by the training curriculum (one definition).
+    """
+    lo, hi = step_range_deg
+    start = float(rng.uniform(-180.0, 180.0))
+    pts = []
+    h = start
+    leg = duration_s / legs
+    for i in range(legs):
+        step = float(rng.uniform(lo, hi)) * (1.0 if rng.random() < 0.5 else -1.0)
+        h = h + step
+        if abs(h) > 360.0:  # stay inside the scenario's heading range
+            h -= math.copysign(360.0, h)
+        pts.append((i * leg, math.radians(h)))
+    return Scenario(name, tuple(pts), duration_s, math.radians(start))

@@ -4,15 +4,22 @@ import pytest
 from adpilot.actuator import rudder_preset
 from adpilot.control import CONTROLLER_PRESETS, ControlContext, Controller, make_controller
 from adpilot.control.check import check_controller
+from adpilot.errors import ConfigError
 
 # literal ADHDP from random weights picks its turn direction by chance (paper-reading §4)
-NO_SIGN = {"adhdp-paper", "adhdp-cold", "parallel-paper"}
+NO_SIGN = {"adhdp-paper", "adhdp-cold", "parallel-paper", "adhdp-rl"}
+# the rudder rate as action needs a rate-limited rudder
+RATE_ACTION = {"adhdp-rl"}
 
 
 @pytest.mark.parametrize("rudder", ["unlimited", "fast"])
 @pytest.mark.parametrize("spec", sorted(CONTROLLER_PRESETS))
 def test_every_registered_controller_conforms(spec, rudder):
     R = rudder_preset(rudder)
+    if spec in RATE_ACTION and rudder == "unlimited":
+        with pytest.raises(ConfigError, match="rate limits"):
+            make_controller(spec, rudder=R)
+        return
     check_controller(lambda: make_controller(spec, rudder=R), check_sign=spec not in NO_SIGN)
 
 

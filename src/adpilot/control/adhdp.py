@@ -28,6 +28,15 @@ clipping, weight normalisation, and the warm start of the actor. Divergence (non
 exploding Q or weights) is detected: learning stops, the last finite weights are kept, and the
 agent reports it (``diverged``), never silently.
 
+Experience replay (``replay_size`` > 0, for training from random weights; all off by default, the
+paper's agent learns from the present transition only): transitions go into a ring buffer as
+n-step returns (``n_step``) of the utility divided by ``utility_scale``; every step
+``updates_per_step`` minibatches of ``batch_size`` are drawn once ``learning_starts`` transitions
+are stored; the critic regresses on y = G + α^n Q'(x', u'(x')) with target networks Q', u'
+tracking the live ones by Polyak averaging (``target_tau``; 0 = the live networks give the target);
+the optimiser is plain gradient descent (the paper's) or Adam (``optimizer``). The actor minimises
+the critic's Q (or ½Q²) on the sampled states, its gradient through ∂Q/∂u as in eq (15).
+
 The per-step math is in pure functions (:func:`critic_value`, :func:`critic_td_step`,
 :func:`critic_paper_step`, :func:`actor_step`) on dicts of arrays.
 """
@@ -61,6 +70,9 @@ CRITIC_FORMS = ("paper", "td")
 MAX_HIDDEN_LAYERS = 4
 MAX_HIDDEN_UNITS = 256
 ACTOR_OBJECTIVES = ("half-q-squared", "q")
+OPTIMIZERS = ("sgd", "adam")
+#: Largest replay buffer a configuration may ask for (transitions).
+MAX_REPLAY = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -130,6 +142,24 @@ class ADHDPConfig:
         ``initial`` of the default schedule is 0 (none, paper).
     q_limit, weight_limit : float
         |Q| or any |w| beyond these (or non-finite) is divergence.
+    replay_size : int
+        Transitions kept for experience replay; 0 = learn from the present transition only (paper).
+    batch_size : int
+        Transitions per minibatch (replay).
+    updates_per_step : int
+        Minibatch updates per control step (replay).
+    learning_starts : int
+        Stored transitions before the first update (replay).
+    n_step : int
+        Steps summed in each return G = Σ_{i<n} α^i γ(t+i) (replay; 1 = TD(0)).
+    target_tau : float
+        Polyak rate of the target networks, w' ← (1 − τ)w' + τw after each update (replay);
+        0 = no target networks.
+    utility_scale : float
+        The utility is divided by this before learning (normalisation: Q of order 1/(1 − α)).
+    optimizer : {"sgd", "adam"}
+        Gradient descent (paper) or Adam (β = 0.9, 0.999) with the learning rates as step sizes;
+        Adam needs replay.
     """
 
     critic_hidden: tuple[int, ...] = (6,)
@@ -151,6 +181,14 @@ class ADHDPConfig:
     exploration_std: Schedule = field(default_factory=lambda: Schedule(0.0, 0.0))
     q_limit: float = 1e6
     weight_limit: float = 1e6
+    replay_size: int = 0
+    batch_size: int = 64
+    updates_per_step: int = 1
+    learning_starts: int = 256
+    n_step: int = 1
+    target_tau: float = 0.0
+    utility_scale: float = 1.0
+    optimizer: str = "sgd"
 
     def __post_init__(self) -> None:
         p = "adhdp."
@@ -183,6 +221,26 @@ class ADHDPConfig:
         for name in ("critic_bias", "actor_bias"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(p + name, getattr(self, name), "must be true or false")
+        check_int(p + "replay_size", self.replay_size, 0, MAX_REPLAY)
+        check_int(p + "batch_size", self.batch_size, 1, 4096)
+        check_int(p + "updates_per_step", self.updates_per_step, 1, 64)
+        check_int(p + "learning_starts", self.learning_starts, 0, MAX_REPLAY)
+        check_int(p + "n_step", self.n_step, 1, 1000)
+        check_in_range(p + "target_tau", self.target_tau, 0.0, 1.0)
+        check_finite_positive(p + "utility_scale", self.utility_scale)
+        if self.optimizer not in OPTIMIZERS:
+            raise ConfigError(p + "optimizer", self.optimizer, f"must be one of {list(OPTIMIZERS)}")
+        if self.replay_size == 0:
+            for name, off in (("n_step", 1), ("target_tau", 0.0), ("optimizer", "sgd")):
+                if getattr(self, name) != off:
+                    raise ConfigError(p + name, getattr(self, name), "needs experience replay (replay_size > 0)")
+        elif self.critic_update != "td":
+            raise ConfigError(p + "critic_update", self.critic_update, "replay needs the forward form 'td'")
+
+    @property
+    def replay(self) -> bool:
+        """True if the agent learns from a replay buffer."""
+        return self.replay_size > 0
 
     def to_dict(self) -> dict[str, Any]:
         """TOML/JSON-ready mapping."""
@@ -315,6 +373,116 @@ def actor_step(
     return pa, e_a
 
 
+def critic_batch_grads(pc: Params, xs: np.ndarray, us: np.ndarray, targets: np.ndarray) -> tuple[Params, float]:
+    """Gradient of the mean ½(Q(x, u) − y)² over a minibatch (targets y held fixed), and that loss."""
+    q, acts = mlp_forward(pc, np.concatenate([xs, us], axis=1), "linear")
+    e = q[:, 0] - targets
+    grads, _ = mlp_backward(pc, acts, (e / e.size)[:, None], "linear")
+    return grads, 0.5 * float(np.mean(e * e))
+
+
+def actor_batch_grads(pa: Params, pc: Params, xs: np.ndarray, objective: str) -> tuple[Params, float]:
+    """Gradient of the actor objective (mean Q, or mean ½Q²) over states ``xs`` through ∂Q/∂u (eq 15)."""
+    u, a_acts = mlp_forward(pa, xs, "bipolar")
+    q, c_acts = mlp_forward(pc, np.concatenate([xs, u], axis=1), "linear")
+    n = xs.shape[0]
+    _, dq_dinput = mlp_backward(pc, c_acts, np.full((n, 1), 1.0 / n), "linear")
+    dq_du = dq_dinput[:, -u.shape[1] :]
+    if objective == "half-q-squared":
+        return mlp_backward(pa, a_acts, q * dq_du, "bipolar")[0], 0.5 * float(np.mean(q * q))
+    return mlp_backward(pa, a_acts, dq_du, "bipolar")[0], float(np.mean(q))
+
+
+ADAM_BETAS = (0.9, 0.999)
+ADAM_EPS = 1e-8
+
+
+def adam_step(
+    p: Params, grads: Params, m: Params, v: Params, t: int, lr: float, max_norm: float = 0.0
+) -> tuple[Params, Params, Params]:
+    """One Adam step (Kingma & Ba 2015) of step size ``lr`` at step count ``t`` ≥ 1; returns (p, m, v)."""
+    b1, b2 = ADAM_BETAS
+    m = {k: b1 * m[k] + (1 - b1) * grads[k] for k in p}
+    v = {k: b2 * v[k] + (1 - b2) * grads[k] * grads[k] for k in p}
+    c1, c2 = 1 - b1**t, 1 - b2**t
+    step = {k: (m[k] / c1) / (np.sqrt(v[k] / c2) + ADAM_EPS) for k in p}
+    return _apply(p, step, lr, max_norm), m, v
+
+
+def polyak(target: Params, live: Params, tau: float) -> Params:
+    """W' ← (1 − τ)w' + τw for every array."""
+    return {k: (1.0 - tau) * target[k] + tau * live[k] for k in target}
+
+
+def n_step_return(utilities: list[float], alpha: float) -> float:
+    """Σ_i α^i γ_i of the given utilities (oldest first)."""
+    g = 0.0
+    for u in reversed(utilities):
+        g = u + alpha * g
+    return g
+
+
+class ReplayBuffer:
+    """Ring buffer of (x, u, G, x', discount) transitions; discount = α^k (0 at a failure)."""
+
+    def __init__(self, capacity: int, n_state: int, n_action: int) -> None:
+        self.capacity = capacity
+        self.x = np.zeros((capacity, n_state))
+        self.u = np.zeros((capacity, n_action))
+        self.g = np.zeros(capacity)
+        self.x1 = np.zeros((capacity, n_state))
+        self.disc = np.zeros(capacity)
+        self.count = 0  # transitions ever stored
+        self.size = 0
+
+    def push(self, x: np.ndarray, u: np.ndarray, g: float, x1: np.ndarray, disc: float) -> None:
+        """Store one transition (the oldest is overwritten when full)."""
+        i = self.count % self.capacity
+        self.x[i], self.u[i], self.g[i], self.x1[i], self.disc[i] = x, u, g, x1, disc
+        self.count += 1
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
+        """``n`` transitions drawn uniformly with replacement."""
+        idx = rng.integers(0, self.size, n)
+        return self.x[idx], self.u[idx], self.g[idx], self.x1[idx], self.disc[idx]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The stored rows, oldest first, as arrays (for saving)."""
+        if self.size < self.capacity:
+            order = np.arange(self.size)
+        else:
+            order = (np.arange(self.capacity) + self.count) % self.capacity
+        return {
+            "x": self.x[order].copy(),
+            "u": self.u[order].copy(),
+            "g": self.g[order].copy(),
+            "x1": self.x1[order].copy(),
+            "disc": self.disc[order].copy(),
+            "count": np.array(float(self.count)),
+        }
+
+    def load(self, d: dict[str, np.ndarray]) -> None:
+        """Restore from :meth:`arrays` (the buffer keeps its capacity)."""
+        n = d["g"].shape[0]
+        if n > self.capacity:
+            raise ConfigError("state.replay", n, f"holds more transitions than replay_size {self.capacity}")
+        for name, shape in (("x", self.x.shape[1:]), ("u", self.u.shape[1:]), ("x1", self.x1.shape[1:])):
+            if d[name].shape != (n, *shape):
+                raise ConfigError(f"state.replay.{name}", d[name].shape, f"must have shape {(n, *shape)}")
+        if d["disc"].shape != (n,):
+            raise ConfigError("state.replay.disc", d["disc"].shape, f"must have shape {(n,)}")
+        count = float(d["count"])
+        if count < n or count != int(count):
+            raise ConfigError("state.replay.count", count, f"must be an integer ≥ {n}")
+        self.count = int(count)
+        self.size = n
+        # stored oldest first: put row j where push would have put it
+        start = (self.count - n) % self.capacity
+        idx = (start + np.arange(n)) % self.capacity
+        self.x[idx], self.u[idx], self.g[idx], self.x1[idx], self.disc[idx] = d["x"], d["u"], d["g"], d["x1"], d["disc"]
+
+
 def _finite_and_bounded(p: Params, limit: float) -> bool:
     return all(np.all(np.isfinite(w)) and float(np.max(np.abs(w))) <= limit for w in p.values())
 
@@ -348,6 +516,14 @@ class ADHDPAgent:
         #: Optional replacement of the warm start's Adam loop (the compiled engine sets its kernel,
         #: pinned to this loop by a test); ``None`` runs the readable NumPy loop below.
         self.fit_backend = None
+        # replay (cfg.replay): the buffer, target networks, Adam moments, pending n-step transitions
+        self.buffer: ReplayBuffer | None = None
+        self.critic_target: Params = {}
+        self.actor_target: Params = {}
+        self.adam: dict[str, Params] = {}
+        self.updates = 0
+        self._pending: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self._last_x: np.ndarray | None = None
 
     # -- life cycle ------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> None:
@@ -363,13 +539,45 @@ class ADHDPAgent:
         self.diverged = False
         self.diverged_reason = ""
         self.time = 0.0
+        self._reset_replay()
         self.begin_episode()
 
+    def _reset_replay(self) -> None:
+        c = self.cfg
+        self._pending = []
+        self._last_x = None
+        self.updates = 0
+        if not c.replay:
+            return
+        self.buffer = ReplayBuffer(c.replay_size, self.n_state, self.n_action)
+        self.critic_target = {k: v.copy() for k, v in self.critic.items()}
+        self.actor_target = {k: v.copy() for k, v in self.actor.items()}
+        self.adam = {
+            f"{net}.{mom}": {k: np.zeros_like(v) for k, v in getattr(self, net).items()}
+            for net in ("critic", "actor")
+            for mom in ("m", "v")
+        }
+
     def begin_episode(self, rng: np.random.Generator | None = None) -> None:
-        """Forget the previous transition (weights and time are kept); ``rng`` replaces the exploration generator."""
+        """Forget the previous transition (weights and time are kept); ``rng`` replaces the exploration generator.
+
+        With replay, the transitions still waiting for their n-step return are stored with the
+        shorter return they have, bootstrapped from the last state seen.
+        """
         if rng is not None:
             self.rng = rng
         self._q_prev = None
+        self._flush_pending()
+
+    def _flush_pending(self, terminal: bool = False) -> None:
+        a = self.cfg.alpha
+        while self._pending and self.buffer is not None and self._last_x is not None:
+            x0, u0, _ = self._pending[0]
+            utils = [g for _, _, g in self._pending]
+            disc = 0.0 if terminal else a ** len(utils)
+            self.buffer.push(x0, u0, n_step_return(utils, a), self._last_x, disc)
+            self._pending.pop(0)
+        self._pending = []
 
     # -- acting -----------------------------------------------------------------------------------
     def policy(self, x: np.ndarray) -> np.ndarray:
@@ -412,6 +620,8 @@ class ADHDPAgent:
                 "diverged": 1.0,
             }
         lc, la = c.critic_lr.at(self.time), c.actor_lr.at(self.time)
+        if c.replay:
+            return self._learn_replay(x_prev, u_prev, utility, x, terminal, lc, la)
         u_now = self.policy(x)
         old_c, old_a = self.critic, self.actor
         copts = UpdateOptions(c.critic_cycles, c.critic_threshold, c.grad_clip, c.weight_max_norm)
@@ -448,6 +658,80 @@ class ADHDPAgent:
             }
         return {"q": q_after, "critic_error": e_c, "actor_error": e_a, "critic_lr": lc, "actor_lr": la, "diverged": 0.0}
 
+    def _learn_replay(
+        self,
+        x_prev: np.ndarray,
+        u_prev: np.ndarray,
+        utility: float,
+        x: np.ndarray,
+        terminal: bool,
+        lc: float,
+        la: float,
+    ) -> dict[str, float]:
+        """Store the transition (as an n-step return) and run the minibatch updates (module docstring)."""
+        c = self.cfg
+        buf = self.buffer
+        assert buf is not None
+        self._pending.append((np.array(x_prev, dtype=float), np.array(u_prev, dtype=float), utility / c.utility_scale))
+        self._last_x = np.array(x, dtype=float)
+        if terminal:
+            self._flush_pending(terminal=True)
+        elif len(self._pending) >= c.n_step:
+            x0, u0, _ = self._pending[0]
+            g = n_step_return([u for _, _, u in self._pending], c.alpha)
+            buf.push(x0, u0, g, self._last_x, c.alpha**c.n_step)
+            self._pending.pop(0)
+        nan = math.nan
+        out = {"q": nan, "critic_error": nan, "actor_error": nan, "critic_lr": lc, "actor_lr": la, "diverged": 0.0}
+        if buf.size < max(c.learning_starts, 1):
+            return out
+        if self.rng is None:
+            raise RuntimeError("replay needs a generator: call reset(rng) or begin_episode(rng) first")
+        old = (self.critic, self.actor, self.critic_target, self.actor_target, dict(self.adam), self.updates)
+        use_target = c.target_tau > 0.0
+        loss_c = loss_a = nan
+        for _ in range(c.updates_per_step):
+            xs, us, gs, x1s, disc = buf.sample(self.rng, c.batch_size)
+            pa_t = self.actor_target if use_target else self.actor
+            pc_t = self.critic_target if use_target else self.critic
+            u1, _ = mlp_forward(pa_t, x1s, "bipolar")
+            q1, _ = mlp_forward(pc_t, np.concatenate([x1s, u1], axis=1), "linear")
+            y = gs + disc * q1[:, 0]
+            gc, loss_c = critic_batch_grads(self.critic, xs, us, y)
+            ga, loss_a = actor_batch_grads(self.actor, self.critic, xs, c.actor_objective)
+            gc, ga = _clip(gc, c.grad_clip), _clip(ga, c.grad_clip)
+            self.updates += 1
+            if c.optimizer == "adam":
+                self.critic, self.adam["critic.m"], self.adam["critic.v"] = adam_step(
+                    self.critic, gc, self.adam["critic.m"], self.adam["critic.v"], self.updates, lc, c.weight_max_norm
+                )
+                self.actor, self.adam["actor.m"], self.adam["actor.v"] = adam_step(
+                    self.actor, ga, self.adam["actor.m"], self.adam["actor.v"], self.updates, la, c.weight_max_norm
+                )
+            else:
+                self.critic = _apply(self.critic, gc, lc, c.weight_max_norm)
+                self.actor = _apply(self.actor, ga, la, c.weight_max_norm)
+            if use_target:
+                self.critic_target = polyak(self.critic_target, self.critic, c.target_tau)
+                self.actor_target = polyak(self.actor_target, self.actor, c.target_tau)
+        q_after = self.q(x, self.policy(x))
+        reason = ""
+        if not (math.isfinite(q_after) and abs(q_after) <= c.q_limit):
+            reason = (
+                f"|Q| = {abs(q_after):.3g} exceeds q_limit {c.q_limit:g}"
+                if math.isfinite(q_after)
+                else "Q is not finite"
+            )
+        elif not (_finite_and_bounded(self.critic, c.weight_limit) and _finite_and_bounded(self.actor, c.weight_limit)):
+            reason = f"a weight is non-finite or exceeds weight_limit {c.weight_limit:g}"
+        if reason:
+            self.critic, self.actor, self.critic_target, self.actor_target, self.adam, self.updates = old
+            self.diverged = True
+            self.diverged_reason = f"diverged at t = {self.time:g}: {reason}; learning stopped"
+            out["diverged"] = 1.0
+        out.update(q=q_after, critic_error=math.sqrt(2.0 * loss_c), actor_error=loss_a)
+        return out
+
     # -- warm start ---------------------------------------------------------------------------------
     def warm_start(self, xs: np.ndarray, targets: np.ndarray, iterations: int = 400, lr: float = 0.05) -> float:
         """Fit the actor to ``targets`` (n, m) on states ``xs`` (n, d) by full-batch Adam.
@@ -481,16 +765,41 @@ class ADHDPAgent:
 
     # -- state ------------------------------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
-        """Weights as ``critic.W0``, …, ``actor.W0``, … and the agent time."""
+        """Weights as ``critic.W0``, …, ``actor.W0``, … and the agent time.
+
+        With replay also the target networks (``critic_target.*``, ``actor_target.*``), the Adam
+        moments (``adam.critic.m.*``, …), the update count, the buffer (``replay.*``, its stored rows
+        oldest first) and the transitions waiting for their n-step return (``pending.*``), so that
+        training resumes exactly.
+        """
         d = {f"critic.{k}": v.copy() for k, v in self.critic.items()}
         d.update({f"actor.{k}": v.copy() for k, v in self.actor.items()})
         d["time"] = np.array(self.time)
+        if self.cfg.replay and self.buffer is not None:
+            d.update({f"critic_target.{k}": v.copy() for k, v in self.critic_target.items()})
+            d.update({f"actor_target.{k}": v.copy() for k, v in self.actor_target.items()})
+            for name, p in self.adam.items():
+                d.update({f"adam.{name}.{k}": v.copy() for k, v in p.items()})
+            d["updates"] = np.array(float(self.updates))
+            d.update({f"replay.{k}": v for k, v in self.buffer.arrays().items()})
+            k = len(self._pending)
+            d["pending.x"] = np.array([p[0] for p in self._pending]).reshape(k, self.n_state)
+            d["pending.u"] = np.array([p[1] for p in self._pending]).reshape(k, self.n_action)
+            d["pending.g"] = np.array([p[2] for p in self._pending], dtype=float).reshape(k)
+            last = self._last_x if self._last_x is not None else np.zeros(0)
+            d["pending.last_x"] = np.array(last, dtype=float)
         return d
 
-    def expected_shapes(self) -> dict[str, tuple[int, ...]]:
-        """The shape of every array of :meth:`state_dict` for this configuration."""
+    def clear_replay(self) -> None:
+        """Empty the replay buffer and the pending transitions (e.g. before shipping a trained controller)."""
+        if self.buffer is not None:
+            self.buffer = ReplayBuffer(self.cfg.replay_size, self.n_state, self.n_action)
+        self._pending = []
+        self._last_x = None
+
+    def _net_shapes(self) -> dict[str, tuple[int, ...]]:
         c = self.cfg
-        shapes: dict[str, tuple[int, ...]] = {"time": ()}
+        shapes: dict[str, tuple[int, ...]] = {}
         for net, sizes, bias in (
             ("critic", (self.n_state + self.n_action, *c.critic_hidden, 1), c.critic_bias),
             ("actor", (self.n_state, *c.actor_hidden, self.n_action), c.actor_bias),
@@ -501,12 +810,40 @@ class ADHDPAgent:
                     shapes[f"{net}.b{i}"] = (sizes[i + 1],)
         return shapes
 
+    def expected_shapes(self) -> dict[str, tuple[int, ...]]:
+        """The shape of every fixed-size array of :meth:`state_dict` for this configuration.
+
+        (The replay buffer and the pending transitions, ``replay.*`` and ``pending.*``, vary in
+        length and are checked by :meth:`load_state_dict`.)
+        """
+        nets = self._net_shapes()
+        shapes: dict[str, tuple[int, ...]] = {"time": (), **nets}
+        if self.cfg.replay:
+            for k, shp in nets.items():
+                net, rest = k.split(".", 1)
+                shapes[f"{net}_target.{rest}"] = shp
+                shapes[f"adam.{net}.m.{rest}"] = shp
+                shapes[f"adam.{net}.v.{rest}"] = shp
+            shapes["updates"] = ()
+        return shapes
+
+    VARIABLE_ARRAYS = (
+        *("replay.x", "replay.u", "replay.g", "replay.x1", "replay.disc", "replay.count"),
+        *("pending.x", "pending.u", "pending.g", "pending.last_x"),
+    )
+
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore weights (shapes are checked against the configuration)."""
+        """Restore weights (shapes are checked against the configuration).
+
+        A file without the replay arrays (e.g. a shipped controller whose buffer was cleared, or one
+        saved without replay) starts with an empty buffer; weights and targets are restored.
+        """
         shapes = self.expected_shapes()
-        if set(state) != set(shapes):
-            missing = sorted(set(shapes) - set(state))
-            extra = sorted(set(state) - set(shapes))
+        variable = set(self.VARIABLE_ARRAYS) if self.cfg.replay else set()
+        fixed = {k: v for k, v in state.items() if k not in variable}
+        if set(fixed) != set(shapes):
+            missing = sorted(set(shapes) - set(fixed))
+            extra = sorted(set(fixed) - set(shapes))
             raise ConfigError("state", f"missing {missing}, unexpected {extra}", "arrays must match the configuration")
         for k, shp in shapes.items():
             a = np.asarray(state[k], dtype=float)
@@ -514,10 +851,37 @@ class ADHDPAgent:
                 raise ConfigError(f"state.{k}", a.shape, f"must have shape {shp}")
             if not np.all(np.isfinite(a)):
                 raise ConfigError(f"state.{k}", "non-finite", "weights must be finite")
-        self.critic = {
-            k.split(".", 1)[1]: np.array(v, dtype=float) for k, v in state.items() if k.startswith("critic.")
-        }
-        self.actor = {k.split(".", 1)[1]: np.array(v, dtype=float) for k, v in state.items() if k.startswith("actor.")}
+
+        def net(prefix: str) -> Params:
+            return {k[len(prefix) :]: np.array(v, dtype=float) for k, v in state.items() if k.startswith(prefix)}
+
+        self.critic = net("critic.")
+        self.actor = net("actor.")
         self.time = float(state["time"])
         self.diverged = False
-        self.begin_episode()
+        self._reset_replay()
+        if self.cfg.replay:
+            self.critic_target = net("critic_target.")
+            self.actor_target = net("actor_target.")
+            for name in self.adam:
+                self.adam[name] = net(f"adam.{name}.")
+            self.updates = int(float(state["updates"]))
+            rep = {k.split(".", 1)[1]: np.asarray(state[k], dtype=float) for k in variable if k.startswith("replay.")}
+            if rep and self.buffer is not None:
+                if len(rep) != 6:
+                    raise ConfigError("state.replay", sorted(rep), "must hold x, u, g, x1, disc and count")
+                self.buffer.load(rep)
+            pend = {k: np.asarray(state[k], dtype=float) for k in variable if k.startswith("pending.")}
+            if pend:
+                px, pu, pg = pend.get("pending.x"), pend.get("pending.u"), pend.get("pending.g")
+                last = pend.get("pending.last_x")
+                if px is None or pu is None or pg is None or last is None:
+                    raise ConfigError("state.pending", sorted(pend), "must hold x, u, g and last_x")
+                k = pg.shape[0] if pg.ndim == 1 else -1
+                if k < 0 or px.shape != (k, self.n_state) or pu.shape != (k, self.n_action):
+                    raise ConfigError("state.pending", [px.shape, pu.shape, pg.shape], "shapes do not match")
+                if last.shape not in ((0,), (self.n_state,)) or (k and last.shape == (0,)):
+                    raise ConfigError("state.pending.last_x", last.shape, f"must have shape ({self.n_state},)")
+                self._pending = [(px[i].copy(), pu[i].copy(), float(pg[i])) for i in range(k)]
+                self._last_x = last.copy() if last.size else None
+        self._q_prev = None

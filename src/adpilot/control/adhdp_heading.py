@@ -13,7 +13,24 @@ the literal one):
 - ``warm_start`` = "pd" / "none": fit the actor, before learning, to the saturated PD law
   u = clip((k_e·e + k_ė·ė)/rudder_scale, ±0.9) (a prior on the control direction; from random
   weights the actor picks the right turn direction only by chance);
-- the agent's options (critic form, biases, schedules, …) in :class:`~.adhdp.ADHDPConfig`.
+- the agent's options (critic form, biases, schedules, replay, …) in :class:`~.adhdp.ADHDPConfig`.
+
+Options for learning the task from random weights (issue 10; defaults = the paper's form):
+
+- ``observation`` = "paper" ([e, ė]) / "markov": the normalised vector of
+  :mod:`adpilot.control.observation` ``[e/π, ė/0.02, δ/δ_max, ∫e dt/30]`` (the applied rudder makes
+  the rate-limited loop Markov; the integral, ``include_integral``, lets the actor remove an offset).
+  The critic then sees the *commanded* actor output (with its exploration noise), not the applied
+  rudder divided by the scale.
+- ``utility`` = "eq28" (γ = (4e + 4ė)², the paper) / "abs-error" (γ = |e|/π) / "settling"
+  (γ = 1 while |e| is outside ±``settling_band`` of the present leg's step, plus |e|/π: the
+  discounted return counts the time spent outside the settling band, the benchmark's objective).
+- ``action`` = "angle" (u·δ_scale is the rudder command, the paper) / "rate": u is the rudder *rate*,
+  δ_c = clip(δ + u·δ̇_max·T, ±δ_max) (a rate-limited rudder makes the angle command's size irrelevant
+  beyond one period's travel, so Q hardly depends on it and the actor chatters between ±1; with
+  the rate as action every u has its own effect). Needs a rate-limited rudder and "markov".
+- ``learning`` = true / false: false is the frozen copy (acts with the weights it has, never
+  explores or learns).
 """
 
 from __future__ import annotations
@@ -27,11 +44,15 @@ import numpy as np
 from ..config import config_from_mapping, config_to_dict
 from ..errors import ConfigError, check_finite_positive, check_int, check_nonnegative
 from .adhdp import ADHDPAgent, ADHDPConfig
-from .base import ControlContext, Controller, Observation, require_rng, rudder_scale
+from .base import ControlContext, Controller, Observation, require_rng, rudder_scale, utility_eq28
+from .observation import ObservationSpec, observation_vector
 
 __all__ = ["ADHDPController", "ADHDPHeadingConfig"]
 
 WARM_STARTS = ("none", "pd")
+OBSERVATIONS = ("paper", "markov")
+UTILITIES = ("eq28", "abs-error", "settling")
+ACTIONS = ("angle", "rate")
 
 
 @dataclass(frozen=True)
@@ -55,6 +76,18 @@ class ADHDPHeadingConfig:
         The same for a limited rudder (those of ``pid-fast``).
     warm_start_samples : int
         Number of random states the warm start is fitted on, in [8, 100000] (the first 8 anchor u(0) = 0).
+    observation : {"paper", "markov"}
+        What the networks see (module docstring); ``input_scale`` applies to "paper" only.
+    include_integral : bool
+        The "markov" observation includes ∫e dt.
+    utility : {"eq28", "abs-error", "settling"}
+        The utility the critic learns (module docstring).
+    settling_band : float
+        Half-width of the "settling" utility's band, as a fraction of the leg's step (the benchmark's 0.02).
+    action : {"angle", "rate"}
+        What the actor's output commands (module docstring).
+    learning : bool
+        False: the frozen copy (no exploration, no learning).
     name : str
     """
 
@@ -65,6 +98,12 @@ class ADHDPHeadingConfig:
     warm_start_gains: tuple[float, float] = (21.6, 140.0)
     warm_start_gains_limited: tuple[float, float] = (2.0, 40.0)
     warm_start_samples: int = 256
+    observation: str = "paper"
+    include_integral: bool = True
+    utility: str = "eq28"
+    settling_band: float = 0.02
+    action: str = "angle"
+    learning: bool = True
     name: str = "adhdp"
 
     def __post_init__(self) -> None:
@@ -82,6 +121,31 @@ class ADHDPHeadingConfig:
             for i, v in enumerate(gains):
                 check_nonnegative(f"controller.{name}[{i}]", v)
         check_int("controller.warm_start_samples", self.warm_start_samples, 8, 100_000)
+        if self.observation not in OBSERVATIONS:
+            raise ConfigError("controller.observation", self.observation, f"must be one of {list(OBSERVATIONS)}")
+        if self.utility not in UTILITIES:
+            raise ConfigError("controller.utility", self.utility, f"must be one of {list(UTILITIES)}")
+        check_finite_positive("controller.settling_band", self.settling_band)
+        if self.action not in ACTIONS:
+            raise ConfigError("controller.action", self.action, f"must be one of {list(ACTIONS)}")
+        if self.action == "rate" and self.observation != "markov":
+            raise ConfigError("controller.action", self.action, "'rate' needs observation = 'markov' (δ observed)")
+        for f in ("include_integral", "learning"):
+            if not isinstance(getattr(self, f), bool):
+                raise ConfigError(f"controller.{f}", getattr(self, f), "must be true or false")
+
+    @property
+    def obs_spec(self) -> ObservationSpec | None:
+        """The "markov" observation's layout (None for the paper's [e, ė])."""
+        if self.observation == "paper":
+            return None
+        return ObservationSpec("normalised", include_integral=self.include_integral)
+
+    @property
+    def n_inputs(self) -> int:
+        """Size of the networks' state input."""
+        spec = self.obs_spec
+        return 2 if spec is None else spec.size
 
     def to_dict(self) -> dict[str, Any]:
         """TOML/JSON-ready mapping."""
@@ -109,9 +173,29 @@ class ADHDPController(Controller):
         super().__init__(context)
         self.cfg = config
         self.name = config.name
-        self.agent = ADHDPAgent(config.agent, 2, 1, period=context.control_period_s)
+        self.agent = ADHDPAgent(config.agent, config.n_inputs, 1, period=context.control_period_s)
         self.reset_on_simulate = True
         self.warm_start_rms = math.nan  # weights exist after reset(rng) (the warm start runs once per reset)
+        self._obs_spec = config.obs_spec
+        if config.action == "rate" and not (
+            math.isfinite(context.max_rudder_rate_radps) and math.isfinite(context.max_rudder_rad)
+        ):
+            raise ConfigError("controller.action", "rate", "needs a rudder with angle and rate limits (fast or solas)")
+        self._episode_state()
+
+    def _episode_state(self) -> None:
+        self._integral = 0.0  # Σ e_k T over the past control instants
+        self._applied = 0.0  # the applied rudder at the present instant [rad]
+        self._u_last = 0.0  # the last commanded actor output (with exploration)
+        self._leg_ref = math.nan  # the present set-point and its step, for the settling utility
+        self._leg_step = math.nan
+        self._x_prev: np.ndarray | None = None  # the networks' input at the previous instant (markov)
+
+    @property
+    def kernel(self) -> bool:
+        """True if the compiled engine implements this configuration (the paper's form of the loop)."""
+        c = self.cfg
+        return c.observation == "paper" and c.utility == "eq28" and c.learning and not c.agent.replay
 
     @property
     def rudder_scale(self) -> float:
@@ -119,9 +203,30 @@ class ADHDPController(Controller):
         return rudder_scale(self.context.max_rudder_rad, self.cfg.unlimited_rudder_scale_rad)
 
     def features(self, obs: Observation) -> np.ndarray:
-        """The networks' input for an observation."""
-        es, eds = self.cfg.input_scale
-        return heading_features(obs.error, obs.error_rate, es, eds)
+        """The networks' input for an observation (the "markov" one uses the controller's δ and ∫e)."""
+        if self._obs_spec is None:
+            es, eds = self.cfg.input_scale
+            return heading_features(obs.error, obs.error_rate, es, eds)
+        x = observation_vector(
+            self._obs_spec, obs.error, obs.error_rate, self._applied, self._integral, obs.sway, self.rudder_scale
+        )
+        return x.astype(float)
+
+    def utility(self, obs: Observation) -> float:
+        """The configured utility γ at an observation (eq 28 by default)."""
+        u = self.cfg.utility
+        if u == "eq28":
+            return utility_eq28(obs.error, obs.error_rate)
+        err = abs(obs.error)
+        if u == "abs-error":
+            return err / math.pi
+        band = self.cfg.settling_band * (self._leg_step if math.isfinite(self._leg_step) else err)
+        return (1.0 if err > band else 0.0) + err / math.pi
+
+    def _track_leg(self, obs: Observation) -> None:
+        if obs.reference != self._leg_ref:
+            self._leg_ref = obs.reference
+            self._leg_step = abs(obs.error)
 
     def reset(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
         rng = require_rng(rng, self.name)
@@ -138,21 +243,56 @@ class ADHDPController(Controller):
             )
             law = (ke * pts[:, 0] * es + ked * pts[:, 1] * eds) / self.rudder_scale
             targets = np.clip(law, -0.9, 0.9)[:, None]
+            if self._obs_spec is not None:  # the same law on the markov layout's e/π and ė/0.02
+                from .observation import ERROR_RATE_SCALE_RADPS
+
+                law = (ke * pts[:, 0] * math.pi + ked * pts[:, 1] * ERROR_RATE_SCALE_RADPS) / self.rudder_scale
+                full = np.zeros((n, self.cfg.n_inputs))
+                full[:, :2] = pts
+                pts, targets = full, np.clip(law, -0.9, 0.9)[:, None]
             self.warm_start_rms = self.agent.warm_start(pts, targets)
+        self._episode_state()
 
     def begin_episode(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
         self.agent.begin_episode(rng)
+        self._episode_state()
 
     def turn_effort(self, obs: Observation) -> float:
         """Actor output u ∈ (−1, 1) (positive = turn toward positive heading)."""
-        return float(self.agent.act(self.features(obs))[0])
+        return self._effort(self.features(obs))
+
+    def _effort(self, x: np.ndarray) -> float:
+        return float((self.agent.act(x) if self.cfg.learning else self.agent.policy(x))[0])
 
     def act(self, obs: Observation) -> float:  # noqa: D102
-        return self.context.rudder_sign * self.rudder_scale * self.turn_effort(obs)
+        if self._obs_spec is None:
+            u = self.turn_effort(obs)
+        else:
+            self._track_leg(obs)
+            x = self.features(obs)
+            u = self._effort(x)
+            self._x_prev, self._u_last = x, u
+            self._integral += obs.error * self.context.control_period_s
+            if self.cfg.action == "rate":
+                ctx = self.context
+                step = u * ctx.max_rudder_rate_radps * ctx.control_period_s
+                return min(max(self._applied + ctx.rudder_sign * step, -ctx.max_rudder_rad), ctx.max_rudder_rad)
+        return self.context.rudder_sign * self.rudder_scale * u
 
     def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
-        u_prev = np.array([applied_rudder / (self.context.rudder_sign * self.rudder_scale)])
-        return self.agent.learn(self.features(prev_obs), u_prev, utility, self.features(obs))
+        if self._obs_spec is None:
+            if not self.cfg.learning:
+                return {}
+            u_prev = np.array([applied_rudder / (self.context.rudder_sign * self.rudder_scale)])
+            gamma = utility if self.cfg.utility == "eq28" else self.utility(obs)
+            return self.agent.learn(self.features(prev_obs), u_prev, gamma, self.features(obs))
+        # markov: x(t−1) was built with the state of the previous instant; δ(t) is ``applied_rudder``
+        x_prev = self._x_prev
+        self._applied = applied_rudder
+        self._track_leg(obs)
+        if not self.cfg.learning or x_prev is None:
+            return {}
+        return self.agent.learn(x_prev, np.array([self._u_last]), self.utility(obs), self.features(obs))
 
     @property
     def diverged(self) -> bool:

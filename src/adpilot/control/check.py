@@ -76,7 +76,7 @@ def check_controller(factory: Callable[[], Controller], *, check_sign: bool = Tr
         d.load_state_dict({k: np.array(v) for k, v in state.items()})
     except ConfigError as exc:
         raise AssertionError(f"{a.name}: load_state_dict(state_dict()) failed: {exc}") from None
-    a.begin_episode()
-    d.begin_episode()
+    a.begin_episode(np.random.default_rng(7))  # the same exploration generator for both
+    d.begin_episode(np.random.default_rng(7))
     if _episode(a, 5) != _episode(d, 5):
         raise AssertionError(f"{a.name}: a restored state_dict must give identical actions")

@@ -274,6 +274,36 @@ ADHDP_PAPER = {
     },
 }
 
+#: ADHDP set up to learn the heading task from random weights (issue 10; docs/learning.md): the
+#: markov observation, the rudder rate as action, the settling utility, replay with 5-step returns,
+#: target networks, Adam, exploration decaying over ~70 training episodes, gradient clipping; an odd
+#: (bias-free) actor.
+ADHDP_RL = {
+    "name": "adhdp-rl",
+    "warm_start": "none",
+    "observation": "markov",
+    "include_integral": False,
+    "utility": "settling",
+    "action": "rate",
+    "agent": {
+        "critic_hidden": [32, 32],
+        "actor_hidden": [32, 32],
+        "critic_bias": True,
+        "actor_bias": False,
+        "alpha": 0.98,
+        "optimizer": "adam",
+        "critic_lr": {"initial": 1e-3, "final": 1e-3},
+        "actor_lr": {"initial": 1e-3, "final": 1e-3},
+        "exploration_std": {"initial": 0.3, "final": 0.0, "time_constant": 20000.0},
+        "replay_size": 100000,
+        "batch_size": 64,
+        "learning_starts": 500,
+        "n_step": 5,
+        "target_tau": 0.005,
+        "grad_clip": 10.0,
+    },
+}
+
 _NO_LEARNING = {"actor_lr": {"initial": 0.0, "final": 0.0}, "critic_lr": {"initial": 0.0, "final": 0.0}}
 
 CONTROLLER_PRESETS.update(
@@ -283,6 +313,7 @@ CONTROLLER_PRESETS.update(
         "adhdp-frozen": ("adhdp", {"name": "adhdp-frozen", "agent": _NO_LEARNING}, 0.5),
         "adhdp-cold": ("adhdp", {"name": "adhdp-cold", "warm_start": "none"}, 0.5),
         "adhdp-paper": ("adhdp", ADHDP_PAPER, 0.01),
+        "adhdp-rl": ("adhdp", ADHDP_RL, 0.5),
         "rbf": ("rbf", {"name": "rbf"}, 0.1),
         "parallel": ("parallel", {"name": "parallel", "selection": "lesser", "actor": {"name": "adhdp"}}, 0.5),
         "parallel-paper": ("parallel", {"name": "parallel-paper", "selection": "lesser", "actor": ADHDP_PAPER}, 0.01),

@@ -3,7 +3,9 @@
 The file holds the controller's arrays (its ``state_dict``) and one JSON string ``__meta__`` with
 ``format`` = "adpilot-controller", ``format_version``, the family, the full configuration, the
 ship and rudder it was built for, the array names and shapes, training history, and a SHA-256 of
-the configuration and arrays. Loading checks all of it (``allow_pickle=False``), so a wrong shape,
+the configuration and arrays. A controller trained on several ships (the training curriculum's
+fleet) is saved with an empty ship table: it is then loaded for whatever ship the run names, with
+no ship check. Loading checks all of it (``allow_pickle=False``), so a wrong shape,
 a missing array or a tampered file is a clear one-line error, never a silently different
 controller.
 """
@@ -30,7 +32,9 @@ __all__ = ["FORMAT", "FORMAT_VERSION", "load_controller", "save_controller"]
 
 FORMAT = "adpilot-controller"
 #: 2: the checksum covers every metadata field (ship, rudder, config, history), not only config + arrays.
-FORMAT_VERSION = 2
+#: 3: the ship table may be empty (trained on a fleet of ships); version 2 files are read as before.
+FORMAT_VERSION = 3
+READABLE_VERSIONS = (2, 3)
 #: Largest saved-controller file read [bytes].
 MAX_CONTROLLER_BYTES = 64 << 20
 
@@ -58,9 +62,12 @@ def _rudder_meta(rudder: RudderLimits) -> dict[str, Any]:
 
 
 def save_controller(
-    ctrl: Controller, path: str | Path, *, ship: ShipModel, rudder: RudderLimits, history: list | None = None
+    ctrl: Controller, path: str | Path, *, ship: ShipModel | None, rudder: RudderLimits, history: list | None = None
 ) -> None:
-    """Write ``ctrl`` (configuration + learned arrays) to ``path`` (.npz), atomically."""
+    """Write ``ctrl`` (configuration + learned arrays) to ``path`` (.npz), atomically.
+
+    ``ship`` None: trained on several ships (saved with an empty ship table, loaded for any ship).
+    """
     arrays = {k: np.asarray(v, dtype=np.float64) for k, v in ctrl.state_dict().items()}
     expected = ctrl.expected_shapes() if hasattr(ctrl, "expected_shapes") else {}
     if set(expected) - set(arrays):
@@ -71,7 +78,7 @@ def save_controller(
         "format_version": FORMAT_VERSION,
         "family": config.get("type"),
         "config": config,
-        "ship": ship.particulars.to_dict(),
+        "ship": ship.particulars.to_dict() if ship is not None else {},
         "rudder": _rudder_meta(rudder),
         "arrays": {k: list(v.shape) for k, v in arrays.items()},
         "history": history or [],
@@ -142,11 +149,12 @@ def read_meta(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         fmt = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
         raise ConfigError(f"{where}: format", fmt, f"must be {FORMAT!r}")
-    if meta.get("format_version") != FORMAT_VERSION:
+    if meta.get("format_version") not in READABLE_VERSIONS or isinstance(meta.get("format_version"), bool):
         raise ConfigError(
             f"{where}: format_version",
             meta.get("format_version"),
-            f"must be {FORMAT_VERSION} (files of other versions cannot be verified: train the controller again)",
+            f"must be one of {list(READABLE_VERSIONS)} "
+            "(files of other versions cannot be verified: train the controller again)",
         )
     for key, typ in _META_TYPES.items():
         if key not in meta:
@@ -176,7 +184,9 @@ def read_meta(path: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
 
 def _check_matches(meta: dict[str, Any], path: str, ship: ShipModel | None, rudder: RudderLimits | None) -> None:
     """Refuse a file whose ship or rudder differs from the one the caller asks for."""
-    if ship is not None:
+    if meta["format_version"] == 2 and not meta["ship"]:
+        raise ConfigError(f"controller file {path}: ship", {}, "must be a ship table in a version 2 file")
+    if ship is not None and meta["ship"]:
 
         def key(p: ShipParticulars) -> dict[str, float]:
             return {**p.to_dict(), "radius_of_gyration_m": p.radius_of_gyration}
@@ -223,7 +233,10 @@ def load_controller(
     """
     meta, arrays = read_meta(path)
     _check_matches(meta, str(path), ship, rudder)
-    saved_ship = ShipModel(particulars_from_mapping(meta["ship"], where="saved.ship"))
+    if meta["ship"]:
+        saved_ship = ShipModel(particulars_from_mapping(meta["ship"], where="saved.ship"))
+    else:  # fleet-trained: built for the run's ship (the paper's when none is given)
+        saved_ship = ship if ship is not None else ShipModel()
     saved_rudder = _rudder_from_meta(meta["rudder"], f"controller file {path}")
     config = dict(meta["config"])
     ctrl = controller_from_mapping(config, saved_ship, saved_rudder, control_period_s)

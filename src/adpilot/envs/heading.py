@@ -41,7 +41,7 @@ from ..control.base import rudder_scale, utility_eq28
 from ..control.observation import ObservationSpec, observation_vector
 from ..disturbance import disturbance_preset
 from ..errors import ConfigError
-from ..scenarios import Scenario, get_scenario
+from ..scenarios import Scenario, get_scenario, random_scenario
 from ..ship import ShipModel, load_particulars
 from ..ship.fleet import FLEET, fleet_ship
 from ..sim.episode import Episode, build_result
@@ -154,18 +154,7 @@ class HeadingControlEnv(gym.Env):
 
     # -- episode construction --------------------------------------------------------------------
     def _random_scenario(self, rng: np.random.Generator) -> Scenario:
-        lo, hi = self.step_range_deg
-        start = float(rng.uniform(-180.0, 180.0))
-        pts = []
-        h = start
-        leg = self.duration_s / self.legs
-        for i in range(self.legs):
-            step = float(rng.uniform(lo, hi)) * (1.0 if rng.random() < 0.5 else -1.0)
-            h = h + step
-            if abs(h) > 360.0:  # stay inside the scenario's heading range
-                h -= math.copysign(360.0, h)
-            pts.append((i * leg, math.radians(h)))
-        return Scenario("random", tuple(pts), self.duration_s, math.radians(start))
+        return random_scenario(rng, self.step_range_deg, self.legs, self.duration_s)
 
     def _obs(self) -> np.ndarray:
         o = self._episode.observation()

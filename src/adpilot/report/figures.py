@@ -223,3 +223,27 @@ def plot_heatmap(
         cb.set_label(colorbar_label)
         ax.set_title(title, fontsize=9, pad=22)
         save_figure(fig, path)
+
+
+def plot_learning_curves(summary: Sequence[dict], path: str | Path) -> None:
+    """Leaderboard score against training episodes: median and p10–p90 band per algorithm (log y).
+
+    ``summary`` rows carry ``algo``, ``episode``, ``score_median``, ``score_p10``, ``score_p90`` and
+    ``seeds`` (from :func:`adpilot.learning.curve_summary`); nothing is computed here.
+    """
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for algo in dict.fromkeys(r["algo"] for r in summary):
+        rows = sorted((r for r in summary if r["algo"] == algo), key=lambda r: r["episode"])
+        ep = [r["episode"] for r in rows]
+        med = [r["score_median"] for r in rows]
+        line = ax.plot(ep, med, marker="o", label=f"{algo} (median of {rows[0]['seeds']} seeds)")[0]
+        ax.fill_between(
+            ep, [r["score_p10"] for r in rows], [r["score_p90"] for r in rows], color=line.get_color(), alpha=0.2
+        )
+    ax.axhline(1.0, color="k", lw=0.8, ls=":", label="time-optimal bound")
+    ax.set_yscale("log")
+    ax.set_xlabel("training episodes (300 s each)")
+    ax.set_ylabel("score: geomean settling ÷ bound")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    save_figure(fig, path)

@@ -735,7 +735,10 @@ def warm_start_fit(actor: dict[str, np.ndarray], xs: np.ndarray, targets: np.nda
 
 def supports(controller: Any) -> bool:
     """True if the kernel implements this controller's family."""
-    return getattr(controller, "family", None) in FAMILIES
+    if getattr(controller, "family", None) not in FAMILIES:
+        return False
+    parts = [controller, getattr(controller, "actor", None)]  # the parallel controller's ADHDP actor
+    return all(getattr(p, "kernel", True) for p in parts if p is not None)
 
 
 def _pack_net(p: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:

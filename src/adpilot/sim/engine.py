@@ -114,7 +114,9 @@ def simulate_compiled(
     controller's family has no kernel.
     """
     mod = _compiled()
-    if mod is None:
+    if scenario.change is not None:
+        mod = None  # a ship that changes mid-run: the reference engine (the kernel has one plant)
+    elif mod is None:
         _notice(f"{_COMPILED_ERROR}; the reference engine runs instead (pip install numba)")
     elif not mod.supports(controller):
         if getattr(controller, "kernel", True):  # families that never have one (MPC, policies) say nothing

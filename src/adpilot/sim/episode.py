@@ -112,6 +112,22 @@ class Episode:
         self.k = 0
         self.applied = 0.0
         self._ref = self.reference.tolist()
+        # a change of the ship at step kc (scenario.change): the changed plant's coefficients and noise
+        self._kc = self.n + 1
+        self._changed: tuple | None = None
+        if scenario.change is not None:
+            from ..ship.model import ShipModel
+
+            plant2 = ShipModel(scenario.change.apply(plant.particulars))
+            self._kc = round(scenario.change.t_s / self.dt)
+            phi2, gd2, gw2 = discretise(plant2, self.dt) if integrator == "zoh" else (np.eye(3), np.zeros(3), None)
+            xi2 = (self.w @ gw2.T) if gw2 is not None else np.zeros((self.n, 3))
+            self._changed = (
+                plant2,
+                phi2.tolist(),
+                gd2.tolist(),
+                (xi2[:, 0].tolist(), xi2[:, 1].tolist(), xi2[:, 2].tolist()),
+            )
 
     @property
     def done(self) -> bool:
@@ -145,11 +161,21 @@ class Episode:
         stop = min(k + self.m, self.n)
         v, r, psi = self.v[k], self.r[k], self.psi[k]
         zoh = self.integrator == "zoh"
+        plant = self.plant
+        if self._changed is not None and k >= self._kc:
+            plant = self._changed[0]
         if zoh:
-            (p00, p01, _), (p10, p11, _), (p20, p21, p22) = self._phi
-            g0, g1, g2 = self._gd
-            xi0, xi1, xi2 = self._xi
+            phi, gd, xi = (self._phi, self._gd, self._xi) if plant is self.plant else self._changed[1:]
+            (p00, p01, _), (p10, p11, _), (p20, p21, p22) = phi
+            g0, g1, g2 = gd
+            xi0, xi1, xi2 = xi
         for j in range(k, stop):
+            if j == self._kc and self._changed is not None and plant is self.plant:
+                plant = self._changed[0]
+                if zoh:
+                    (p00, p01, _), (p10, p11, _), (p20, p21, p22) = self._changed[1]
+                    g0, g1, g2 = self._changed[2]
+                    xi0, xi1, xi2 = self._changed[3]
             applied = command if unlimited else actuator_step(applied, command, dt, amax, rmax, tau)
             self.cmd[j] = command
             self.applied_rudder[j] = applied
@@ -162,7 +188,7 @@ class Episode:
             else:
                 wj = self.w[j]
                 x = rk4_step(
-                    lambda xx, uu, _w=wj: self.plant.derivatives(xx, uu, _w), np.array([v, r, psi]), applied, dt
+                    lambda xx, uu, _w=wj, _p=plant: _p.derivatives(xx, uu, _w), np.array([v, r, psi]), applied, dt
                 )
                 v, r, psi = float(x[0]), float(x[1]), float(x[2])
             self.v[j + 1], self.r[j + 1], self.psi[j + 1] = v, r, psi

@@ -1,0 +1,407 @@
+"""Learning experiments (issue 10): the leaderboard score of a controller, learning curves, online adaptation.
+
+- :func:`score_controller`: the benchmark's score (:mod:`adpilot.report.leaderboard`: geometric mean
+  over cells of settling ÷ bound, worst cell, share of good cells) of a live controller object or a
+  controller spec on a set of benchmark cells, each run from a copy of the controller as given
+  (learning on, as ``adpilot benchmark`` runs a saved controller).
+- :func:`learning_curves`: ADHDP (``adhdp-rl`` or any learning controller) trained with the
+  :class:`~adpilot.train.Curriculum` for several training seeds, scored every ``eval_every``
+  episodes; optionally SAC (stable-baselines3) on the same distribution of episodes
+  (``adpilot/HeadingControl-v1``'s random set-points and random ships, the same legs, the same number
+  of environment steps), scored at the same points through :class:`~adpilot.control.policy.PolicyController`.
+  Writes ``curves.csv`` (one row per algorithm, seed and checkpoint), ``curves-summary.csv``
+  (median, p10, p90 over seeds) and ``learning-curves.png``.
+- :data:`ADAPTATION_SCENARIOS` and :func:`adaptation`: the ship changes during a run (speed 9 → 4.5
+  m/s, rudder effectiveness halved, centre of gravity 8 m aft); each controller is scored on the
+  manoeuvres after the change (settling ÷ the changed ship's bound, IAE).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .benchmark import BENCH_DT_S, BENCH_RUDDER, BenchCell, bench_bounds
+from .errors import ConfigError
+from .io import atomic_write_text, json_clean, write_csv
+from .metrics import leg_metrics
+from .report.leaderboard import OVERSHOOT_LIMIT_PCT, _run_metrics
+from .scenarios import Scenario, ShipChange
+from .ship.fleet import FLEET
+from .sim import RunSpec, run
+
+__all__ = [
+    "ADAPTATION_SCENARIOS",
+    "CURVE_CELLS",
+    "adaptation",
+    "learning_curves",
+    "score_controller",
+]
+
+#: The cells a learning curve is scored on: every fleet ship, a small turn and a large one.
+CURVE_CELLS = tuple(BenchCell(s, m) for s in FLEET for m in ("port-10", "stbd-90"))
+
+
+def _progress(msg: str, quiet: bool) -> None:
+    if not quiet:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def _cell_spec(controller: Any, cell: BenchCell, seed: int) -> RunSpec:
+    return RunSpec.create(
+        controller,
+        scenario=cell.scenario,
+        ship=cell.ship,
+        rudder=BENCH_RUDDER,
+        disturbance="default",
+        dt_s=BENCH_DT_S,
+        seed=seed,
+    )
+
+
+def _status(res) -> str:
+    bad = [e for e in res.events if e.startswith("non-finite")]
+    return "failed" if bad else "ok"
+
+
+def score_controller(
+    controller: Any,
+    cells: list[BenchCell] | tuple[BenchCell, ...],
+    bounds: dict[str, float],
+    *,
+    seeds: tuple[int, ...] = (0,),
+    engine: str = "compiled",
+) -> dict[str, Any]:
+    """The leaderboard score of ``controller`` (an object, or a spec/table) on ``cells``.
+
+    Returns ``score`` (geometric mean over cells of the median settling ÷ bound, a cell that never
+    settles counted at Σ windows ÷ Σ bounds), ``worst``, ``good_share`` (settled with median overshoot
+    ≤ 5 %), ``settled_share`` and ``cells`` (per-cell medians).
+    """
+    live = not isinstance(controller, (str, dict))
+    per_cell = []
+    for cell in cells:
+        bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.steps_deg())
+        ms = []
+        for seed in seeds:
+            if live:
+                spec = _cell_spec(controller.config(), cell, seed)
+                res = run(spec, engine, controller=copy.deepcopy(controller), reset=False)
+            else:
+                res = run(_cell_spec(controller, cell, seed), engine)
+            ms.append(_run_metrics({"status": _status(res), "legs": leg_metrics(res)}, bsum))
+        ratios = sorted(m["ratio"] for m in ms)
+        med = float(np.median(np.where(np.isinf(ratios), 1e300, ratios)))
+        med = math.inf if med >= 1e299 else med
+        over = float(np.nanmedian([m["overshoot"] for m in ms])) if ms else math.nan
+        per_cell.append(
+            {
+                "cell": cell.name,
+                "ratio": med,
+                "cap": sum(cell.windows_s()) / bsum,
+                "overshoot_pct": over,
+                "iae_rad_s": float(np.nanmedian([m["iae"] for m in ms])),
+            }
+        )
+    capped = [min(c["ratio"], c["cap"]) for c in per_cell]
+    good = [c for c in per_cell if math.isfinite(c["ratio"]) and c["overshoot_pct"] <= OVERSHOOT_LIMIT_PCT]
+    return {
+        "score": float(np.exp(np.mean(np.log(capped)))),
+        "worst": max(c["ratio"] for c in per_cell),
+        "good_share": len(good) / len(per_cell),
+        "settled_share": sum(math.isfinite(c["ratio"]) for c in per_cell) / len(per_cell),
+        "cells": per_cell,
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# learning curves
+# ---------------------------------------------------------------------------------------------
+
+CURVE_COLUMNS = ("algo", "seed", "episode", "env_steps", "score", "worst", "good_share", "settled_share", "wall_s")
+
+
+def _train_adhdp(item: tuple) -> list[dict[str, Any]]:
+    controller, seed, episodes, eval_every, out, bounds, cells, engine = item
+    from .actuator import RUDDER_PRESETS
+    from .ship import ShipModel
+    from .train import Curriculum, train_controller
+
+    cells = [BenchCell(*c) for c in cells]
+    t0 = time.monotonic()
+
+    def evaluate(ctrl):
+        return {k: v for k, v in score_controller(ctrl, cells, bounds, engine=engine).items() if k != "cells"}
+
+    _, hist = train_controller(
+        controller,
+        None,
+        ship=ShipModel(),
+        rudder=RUDDER_PRESETS[BENCH_RUDDER],
+        episodes=episodes,
+        seed=seed,
+        out=Path(out) / f"adhdp-seed{seed}.npz",
+        resume=True,
+        curriculum=Curriculum(),
+        dt=BENCH_DT_S,
+        evaluate=evaluate,
+        eval_every=eval_every,
+        quiet=True,
+        engine=engine,
+    )
+    steps_per_episode = round(Curriculum().legs * Curriculum().leg_s / 0.5)
+    rows = []
+    for r in hist:
+        if "eval" in r:
+            ev = r["eval"]
+            rows.append(
+                {
+                    "algo": "adhdp",
+                    "seed": seed,
+                    "episode": r["episode"] + 1,
+                    "env_steps": (r["episode"] + 1) * steps_per_episode,
+                    **{k: ev[k] for k in ("score", "worst", "good_share", "settled_share")},
+                    "wall_s": sum(h.get("wall_s", 0.0) for h in hist[: r["episode"] + 1]),
+                }
+            )
+    _ = t0
+    return rows
+
+
+def _train_sac(item: tuple) -> list[dict[str, Any]]:
+    seed, episodes, eval_every, out, bounds, cells = item
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from . import envs  # noqa: F401  (registers the env ids)
+    from .train import Curriculum
+
+    torch.set_num_threads(1)
+    cur = Curriculum()
+    env = gym.make(
+        "adpilot/HeadingControl-v1",
+        reward="band",
+        random_ships=True,
+        include_integral=False,
+        legs=cur.legs,
+        duration_s=cur.legs * cur.leg_s,
+        step_range_deg=cur.step_range_deg,
+        dt=BENCH_DT_S,
+        max_episode_steps=round(cur.legs * cur.leg_s / 0.5),
+    )
+    env.reset(seed=seed)
+    steps_per_episode = round(cur.legs * cur.leg_s / 0.5)
+    cells = [BenchCell(*c) for c in cells]
+    rows: list[dict[str, Any]] = []
+    t0 = time.monotonic()
+    folder = Path(out)
+
+    class Checkpoint(BaseCallback):
+        def _on_step(self) -> bool:
+            n = self.num_timesteps
+            if n % (eval_every * steps_per_episode) == 0:
+                path = folder / f"sac-seed{seed}-{n}.zip"
+                self.model.save(str(path))
+                sc = score_controller(f"sb3:{path}", cells, bounds)
+                rows.append(
+                    {
+                        "algo": "sac",
+                        "seed": seed,
+                        "episode": n // steps_per_episode,
+                        "env_steps": n,
+                        **{k: sc[k] for k in ("score", "worst", "good_share", "settled_share")},
+                        "wall_s": time.monotonic() - t0,
+                    }
+                )
+            return True
+
+    model = SAC("MlpPolicy", env, seed=seed, gamma=0.98, train_freq=4, gradient_steps=1, verbose=0, device="cpu")
+    model.learn(total_timesteps=episodes * steps_per_episode, callback=Checkpoint())
+    return rows
+
+
+def learning_curves(
+    out: str | Path,
+    *,
+    seeds: int = 5,
+    episodes: int = 100,
+    eval_every: int = 20,
+    controller: str = "adhdp-rl",
+    sac: bool = True,
+    workers: int = 1,
+    quiet: bool = False,
+    engine: str = "compiled",
+) -> dict[str, Any]:
+    """Train and score (see module docstring); write ``curves.csv``, ``curves-summary.csv``, the PNG."""
+    from .benchmark import _pool_map
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if episodes % eval_every:
+        raise ConfigError("--eval-every", eval_every, f"must divide --episodes ({episodes})")
+    cells = list(CURVE_CELLS)
+    bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
+    t0 = time.monotonic()
+    cell_items = tuple((c.ship, c.manoeuvre) for c in cells)
+    _progress(f"learning curves: {controller} × {seeds} seeds × {episodes} episodes", quiet)
+    items = [(controller, s, episodes, eval_every, str(out), bounds, cell_items, engine) for s in range(seeds)]
+    rows = [r for rs in _pool_map(_train_adhdp, items, workers) for r in rs]
+    t_adhdp = time.monotonic() - t0
+    t_sac = 0.0
+    if sac:
+        _progress(f"learning curves: SAC × {seeds} seeds × {episodes} episodes", quiet)
+        items2 = [(s, episodes, eval_every, str(out), bounds, cell_items) for s in range(seeds)]
+        rows += [r for rs in _pool_map(_train_sac, items2, workers) for r in rs]
+        t_sac = time.monotonic() - t0 - t_adhdp
+    write_csv(out / "curves.csv", CURVE_COLUMNS, [[r[c] for c in CURVE_COLUMNS] for r in rows])
+    summary_rows = curve_summary(rows)
+    write_csv(
+        out / "curves-summary.csv",
+        list(summary_rows[0]) if summary_rows else [],
+        [list(r.values()) for r in summary_rows],
+    )
+    from .report.figures import plot_learning_curves
+
+    plot_learning_curves(summary_rows, out / "learning-curves.png")
+    summary = {"seeds": seeds, "episodes": episodes, "adhdp_s": t_adhdp, "sac_s": t_sac, "rows": len(rows)}
+    atomic_write_text(out / "curves.json", json.dumps(json_clean(summary, True), indent=2) + "\n")
+    return summary
+
+
+def curve_summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Median, p10 and p90 over seeds of the score at each (algorithm, episode)."""
+    out = []
+    keys = sorted({(r["algo"], r["episode"]) for r in rows})
+    for algo, ep in keys:
+        sc = np.array([r["score"] for r in rows if r["algo"] == algo and r["episode"] == ep])
+        gs = np.array([r["good_share"] for r in rows if r["algo"] == algo and r["episode"] == ep])
+        steps = next(r["env_steps"] for r in rows if r["algo"] == algo and r["episode"] == ep)
+        out.append(
+            {
+                "algo": algo,
+                "episode": ep,
+                "env_steps": steps,
+                "seeds": sc.size,
+                "score_median": float(np.median(sc)),
+                "score_p10": float(np.percentile(sc, 10)),
+                "score_p90": float(np.percentile(sc, 90)),
+                "good_share_median": float(np.median(gs)),
+            }
+        )
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# online adaptation
+# ---------------------------------------------------------------------------------------------
+
+#: When the ship changes [s], and the manoeuvres around it: a 90° turn before, then 0 → 90 → 0 after.
+CHANGE_AT_S = 200.0
+ADAPT_LEG_S = 200.0
+
+
+def _adapt(name: str, **changes: float) -> Scenario:
+    h = math.radians(90.0)
+    sps = ((0.0, h), (CHANGE_AT_S, 0.0), (CHANGE_AT_S + ADAPT_LEG_S, h), (CHANGE_AT_S + 2 * ADAPT_LEG_S, 0.0))
+    return Scenario(name, sps, CHANGE_AT_S + 3 * ADAPT_LEG_S, 0.0, ShipChange(CHANGE_AT_S, tuple(changes.items())))
+
+
+#: Paper ship; at t = 200 s its speed halves (9 → 4.5 m/s), its rudder area halves, or its centre of
+#: gravity moves 3 m aft (the fleet's ``slow``, ``half-rudder`` and ``cg-aft`` ships).
+ADAPTATION_SCENARIOS: dict[str, tuple[Scenario, str]] = {
+    "speed-halved": (_adapt("speed-halved", speed_mps=FLEET["slow"].speed_mps), "slow"),
+    "rudder-halved": (_adapt("rudder-halved", rudder_area_m2=FLEET["half-rudder"].rudder_area_m2), "half-rudder"),
+    "cg-aft": (_adapt("cg-aft", xg_m=FLEET["cg-aft"].xg_m), "cg-aft"),
+}
+
+ADAPT_COLUMNS = (
+    "scenario",
+    "controller",
+    "seed",
+    "ratio_after",
+    "iae_after_rad_s",
+    "overshoot_after_pct",
+    "settled_after",
+)
+
+
+def adaptation(
+    out: str | Path,
+    controllers: dict[str, Any],
+    *,
+    seeds: int = 5,
+    quiet: bool = False,
+    engine: str = "compiled",
+) -> list[dict[str, Any]]:
+    """Run every controller on every :data:`ADAPTATION_SCENARIOS` entry; write ``adaptation.csv`` and a summary.
+
+    ``controllers`` maps a label to a spec (preset name, table or saved file). The legs after the
+    change are scored against the changed ship's bounds (each leg from rest at 90° or 0°).
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    need = [BenchCell(ship, "stbd-90") for _, ship in ADAPTATION_SCENARIOS.values()]
+    bounds = bench_bounds(out, need, quiet=quiet)
+    rows = []
+    for sname, (sc, ship_after) in ADAPTATION_SCENARIOS.items():
+        bsum = 3 * bounds[f"{ship_after}:90"]
+        for label, ctrl in controllers.items():
+            for seed in range(seeds):
+                spec = RunSpec.create(
+                    ctrl,
+                    scenario=sc,
+                    ship="paper",
+                    rudder=BENCH_RUDDER,
+                    disturbance="default",
+                    dt_s=BENCH_DT_S,
+                    seed=seed,
+                )
+                res = run(spec, engine)
+                legs = leg_metrics(res)[1:]
+                m = _run_metrics({"status": _status(res), "legs": legs}, bsum)
+                rows.append(
+                    {
+                        "scenario": sname,
+                        "controller": label,
+                        "seed": seed,
+                        "ratio_after": m["ratio"],
+                        "iae_after_rad_s": m["iae"],
+                        "overshoot_after_pct": m["overshoot"],
+                        "settled_after": math.isfinite(m["ratio"]),
+                    }
+                )
+            _progress(f"adaptation: {sname} / {label} done", quiet)
+    write_csv(
+        out / "adaptation.csv",
+        ADAPT_COLUMNS,
+        [["inf" if isinstance(r[c], float) and math.isinf(r[c]) else r[c] for c in ADAPT_COLUMNS] for r in rows],
+    )
+    return rows
+
+
+def adaptation_summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per (scenario, controller): median ratio after the change, median IAE, settled share."""
+    out = []
+    for key in dict.fromkeys((r["scenario"], r["controller"]) for r in rows):
+        mine = [r for r in rows if (r["scenario"], r["controller"]) == key]
+        rat = np.array([r["ratio_after"] for r in mine])
+        med = float(np.median(np.where(np.isinf(rat), 1e300, rat)))
+        out.append(
+            {
+                "scenario": key[0],
+                "controller": key[1],
+                "ratio_after_median": math.inf if med >= 1e299 else med,
+                "iae_after_median_rad_s": float(np.median([r["iae_after_rad_s"] for r in mine])),
+                "settled_share": float(np.mean([r["settled_after"] for r in mine])),
+            }
+        )
+    return out
