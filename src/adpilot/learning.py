@@ -405,3 +405,130 @@ def adaptation_summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             }
         )
     return out
+
+
+# ---------------------------------------------------------------------------------------------
+# ablation
+# ---------------------------------------------------------------------------------------------
+
+#: Each variant of ``adhdp-rl`` with one design choice taken back toward the paper's form (dotted
+#: overrides of its controller table). "online" removes replay and everything that needs it.
+ABLATIONS: dict[str, dict[str, Any]] = {
+    "adhdp-rl": {},
+    "online (no replay)": {
+        "agent.replay_size": 0,
+        "agent.n_step": 1,
+        "agent.target_tau": 0.0,
+        "agent.optimizer": "sgd",
+        "agent.twin_critic": False,
+        "agent.policy_delay": 1,
+        "agent.target_noise": 0.0,
+        "agent.critic_lr": {"initial": 0.05, "final": 0.005, "time_constant": 100.0},
+        "agent.actor_lr": {"initial": 0.001, "final": 0.0001, "time_constant": 100.0},
+    },
+    "no target networks": {"agent.target_tau": 0.0},
+    "1-step targets": {"agent.n_step": 1},
+    "one critic (no TD3 parts)": {"agent.twin_critic": False, "agent.policy_delay": 1, "agent.target_noise": 0.0},
+    "SGD instead of Adam": {
+        "agent.optimizer": "sgd",
+        "agent.critic_lr": {"initial": 0.01, "final": 0.01},
+        "agent.actor_lr": {"initial": 0.01, "final": 0.01},
+    },
+    "no exploration": {"agent.exploration_std": {"initial": 0.0, "final": 0.0}},
+    "no gradient clipping": {"agent.grad_clip": 0.0},
+    "angle action": {"action": "angle"},
+    "paper observation [e, ė]": {"observation": "paper", "action": "angle"},
+    "utility eq (28)": {"utility": "eq28", "agent.utility_scale": 10.0},
+    "discount 0.95": {"agent.alpha": 0.95},
+    "discount 0.995": {"agent.alpha": 0.995},
+}
+
+ABLATION_COLUMNS = ("variant", "seed", "episodes", "score", "worst", "good_share", "settled_share", "train_s")
+
+
+def variant_table(base: str, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The controller table of preset ``base`` with dotted ``overrides`` applied."""
+    from .control.registry import CONTROLLER_PRESETS
+
+    family, params, period = CONTROLLER_PRESETS[base]
+    table: dict[str, Any] = copy.deepcopy({**params, "type": family, "control_period_s": period})
+    for key, value in overrides.items():
+        d = table
+        parts = key.split(".")
+        for p in parts[:-1]:
+            d = d.setdefault(p, {})
+        d[parts[-1]] = copy.deepcopy(value)
+    return table
+
+
+def _ablation_one(item: tuple) -> dict[str, Any]:
+    variant, seed, episodes, out, bounds, engine = item
+    from .actuator import RUDDER_PRESETS
+    from .ship import ShipModel
+    from .train import Curriculum, train_controller
+
+    table = variant_table("adhdp-rl", ABLATIONS[variant])
+    table["name"] = "adhdp-rl-" + "".join(ch if ch.isalnum() else "-" for ch in variant).strip("-")
+    path = Path(out) / f"{table['name']}-seed{seed}.npz"
+    ctrl, hist = train_controller(
+        table,
+        None,
+        ship=ShipModel(),
+        rudder=RUDDER_PRESETS[BENCH_RUDDER],
+        episodes=episodes,
+        seed=seed,
+        out=path,
+        resume=True,
+        curriculum=Curriculum(),
+        dt=BENCH_DT_S,
+        quiet=True,
+        engine=engine,
+    )
+    sc = score_controller(ctrl, CURVE_CELLS, bounds, engine=engine)
+    return {
+        "variant": variant,
+        "seed": seed,
+        "episodes": episodes,
+        **{k: sc[k] for k in ("score", "worst", "good_share", "settled_share")},
+        "train_s": sum(h.get("wall_s", 0.0) for h in hist),
+    }
+
+
+def ablation(
+    out: str | Path,
+    *,
+    seeds: int = 2,
+    episodes: int = 100,
+    variants: tuple[str, ...] | None = None,
+    workers: int = 1,
+    quiet: bool = False,
+    engine: str = "compiled",
+) -> list[dict[str, Any]]:
+    """Train every :data:`ABLATIONS` variant for ``seeds`` seeds; write ``ablation.csv`` and ``ablation.md``."""
+    from .benchmark import _pool_map
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = variants or tuple(ABLATIONS)
+    for v in names:
+        if v not in ABLATIONS:
+            raise ConfigError("--variants", v, f"unknown ablation; allowed: {list(ABLATIONS)}")
+    bounds = bench_bounds(out, list(CURVE_CELLS), workers=workers, quiet=quiet)
+    _progress(f"ablation: {len(names)} variants × {seeds} seeds × {episodes} episodes", quiet)
+    items = [(v, s, episodes, str(out), bounds, engine) for v in names for s in range(seeds)]
+    rows = _pool_map(_ablation_one, items, workers)
+    write_csv(out / "ablation.csv", ABLATION_COLUMNS, [[r[c] for c in ABLATION_COLUMNS] for r in rows])
+    lines = [
+        f"| variant | score (median of {seeds} seeds) | best seed | worst cell (median) | good cells (median) |",
+        "|---|---|---|---|---|",
+    ]
+    for v in names:
+        mine = [r for r in rows if r["variant"] == v]
+        sc = [r["score"] for r in mine]
+        wc = [min(r["worst"], 1e300) for r in mine]
+        worst = float(np.median(wc))
+        good = 100 * float(np.median([r["good_share"] for r in mine]))
+        w = "∞" if worst >= 1e299 else f"{worst:.2f}"
+        lines.append(f"| {v} | {float(np.median(sc)):.2f} | {min(sc):.2f} | {w} | {good:.0f} % |")
+    atomic_write_text(out / "ablation.md", "\n".join(lines) + "\n")
+    return rows

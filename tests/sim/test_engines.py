@@ -12,7 +12,7 @@ from adpilot.sim import RunSpec, compiled_available, run, run_batch
 pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 
 #: families with a kernel (MPC runs on the reference engine by design: its QP is not compiled)
-# mpc has no kernel; adhdp-rl (replay, markov observation) runs on the reference engine, tested in tests/control/test_adhdp_rl.py
+# adhdp-rl (replay, markov observation) runs on the reference engine too (tests/control/test_adhdp_rl.py)
 PRESETS = sorted(p for p, (family, _, _) in CONTROLLER_PRESETS.items() if family != "mpc" and p != "adhdp-rl")
 RUDDERS = ("unlimited", "fast")
 

@@ -160,6 +160,14 @@ class ADHDPConfig:
     optimizer : {"sgd", "adam"}
         Gradient descent (paper) or Adam (β = 0.9, 0.999) with the learning rates as step sizes;
         Adam needs replay.
+    twin_critic : bool
+        Two critics; the target takes the larger (more pessimistic) cost of the two (Fujimoto et al.
+        2018, clipped double Q, for a cost instead of a reward). Replay only.
+    policy_delay : int
+        Update the actor (and its target) every this many critic updates (TD3). Replay only.
+    target_noise : float
+        Std of the Gaussian noise, clipped to ±2.5 std, added to the target actor's action (target
+        policy smoothing, TD3); 0 = off. Replay only.
     """
 
     critic_hidden: tuple[int, ...] = (6,)
@@ -189,6 +197,9 @@ class ADHDPConfig:
     target_tau: float = 0.0
     utility_scale: float = 1.0
     optimizer: str = "sgd"
+    twin_critic: bool = False
+    policy_delay: int = 1
+    target_noise: float = 0.0
 
     def __post_init__(self) -> None:
         p = "adhdp."
@@ -230,8 +241,19 @@ class ADHDPConfig:
         check_finite_positive(p + "utility_scale", self.utility_scale)
         if self.optimizer not in OPTIMIZERS:
             raise ConfigError(p + "optimizer", self.optimizer, f"must be one of {list(OPTIMIZERS)}")
+        if not isinstance(self.twin_critic, bool):
+            raise ConfigError(p + "twin_critic", self.twin_critic, "must be true or false")
+        check_int(p + "policy_delay", self.policy_delay, 1, 100)
+        check_in_range(p + "target_noise", self.target_noise, 0.0, 1.0)
         if self.replay_size == 0:
-            for name, off in (("n_step", 1), ("target_tau", 0.0), ("optimizer", "sgd")):
+            for name, off in (
+                ("n_step", 1),
+                ("target_tau", 0.0),
+                ("optimizer", "sgd"),
+                ("twin_critic", False),
+                ("policy_delay", 1),
+                ("target_noise", 0.0),
+            ):
                 if getattr(self, name) != off:
                     raise ConfigError(p + name, getattr(self, name), "needs experience replay (replay_size > 0)")
         elif self.critic_update != "td":
@@ -519,6 +541,8 @@ class ADHDPAgent:
         # replay (cfg.replay): the buffer, target networks, Adam moments, pending n-step transitions
         self.buffer: ReplayBuffer | None = None
         self.critic_target: Params = {}
+        self.critic2: Params = {}
+        self.critic2_target: Params = {}
         self.actor_target: Params = {}
         self.adam: dict[str, Params] = {}
         self.updates = 0
@@ -536,6 +560,10 @@ class ADHDPAgent:
         self.actor = mlp_init(
             rng, (self.n_state, *c.actor_hidden, self.n_action), bias=c.actor_bias, init_range=c.init_range
         )
+        if c.replay and c.twin_critic:  # drawn after the others: configurations without it keep their weights
+            self.critic2 = mlp_init(
+                rng, (self.n_state + self.n_action, *c.critic_hidden, 1), bias=c.critic_bias, init_range=c.init_range
+            )
         self.diverged = False
         self.diverged_reason = ""
         self.time = 0.0
@@ -552,11 +580,15 @@ class ADHDPAgent:
         self.buffer = ReplayBuffer(c.replay_size, self.n_state, self.n_action)
         self.critic_target = {k: v.copy() for k, v in self.critic.items()}
         self.actor_target = {k: v.copy() for k, v in self.actor.items()}
+        self.critic2_target = {k: v.copy() for k, v in self.critic2.items()}
         self.adam = {
             f"{net}.{mom}": {k: np.zeros_like(v) for k, v in getattr(self, net).items()}
-            for net in ("critic", "actor")
+            for net in self._trained_nets()
             for mom in ("m", "v")
         }
+
+    def _trained_nets(self) -> tuple[str, ...]:
+        return ("critic", "actor", "critic2") if self.cfg.replay and self.cfg.twin_critic else ("critic", "actor")
 
     def begin_episode(self, rng: np.random.Generator | None = None) -> None:
         """Forget the previous transition (weights and time are kept); ``rng`` replaces the exploration generator.
@@ -687,33 +719,40 @@ class ADHDPAgent:
             return out
         if self.rng is None:
             raise RuntimeError("replay needs a generator: call reset(rng) or begin_episode(rng) first")
-        old = (self.critic, self.actor, self.critic_target, self.actor_target, dict(self.adam), self.updates)
+        names = ("critic", "actor", "critic2", "critic_target", "actor_target", "critic2_target")
+        old = ({n: getattr(self, n) for n in names}, dict(self.adam), self.updates)
         use_target = c.target_tau > 0.0
         loss_c = loss_a = nan
         for _ in range(c.updates_per_step):
             xs, us, gs, x1s, disc = buf.sample(self.rng, c.batch_size)
             pa_t = self.actor_target if use_target else self.actor
-            pc_t = self.critic_target if use_target else self.critic
             u1, _ = mlp_forward(pa_t, x1s, "bipolar")
-            q1, _ = mlp_forward(pc_t, np.concatenate([x1s, u1], axis=1), "linear")
-            y = gs + disc * q1[:, 0]
-            gc, loss_c = critic_batch_grads(self.critic, xs, us, y)
-            ga, loss_a = actor_batch_grads(self.actor, self.critic, xs, c.actor_objective)
-            gc, ga = _clip(gc, c.grad_clip), _clip(ga, c.grad_clip)
+            if c.target_noise > 0.0:
+                lim = 2.5 * c.target_noise
+                eps = np.clip(c.target_noise * self.rng.standard_normal(u1.shape), -lim, lim)
+                u1 = np.clip(u1 + eps, -0.999, 0.999)
+            xu1 = np.concatenate([x1s, u1], axis=1)
+            q1 = mlp_forward(self.critic_target if use_target else self.critic, xu1, "linear")[0][:, 0]
+            if c.twin_critic:
+                q1b = mlp_forward(self.critic2_target if use_target else self.critic2, xu1, "linear")[0][:, 0]
+                q1 = np.maximum(q1, q1b)
+            y = gs + disc * q1
             self.updates += 1
-            if c.optimizer == "adam":
-                self.critic, self.adam["critic.m"], self.adam["critic.v"] = adam_step(
-                    self.critic, gc, self.adam["critic.m"], self.adam["critic.v"], self.updates, lc, c.weight_max_norm
-                )
-                self.actor, self.adam["actor.m"], self.adam["actor.v"] = adam_step(
-                    self.actor, ga, self.adam["actor.m"], self.adam["actor.v"], self.updates, la, c.weight_max_norm
-                )
-            else:
-                self.critic = _apply(self.critic, gc, lc, c.weight_max_norm)
-                self.actor = _apply(self.actor, ga, la, c.weight_max_norm)
+            gc, loss_c = critic_batch_grads(self.critic, xs, us, y)
+            self.critic = self._step("critic", self.critic, _clip(gc, c.grad_clip), lc)
+            if c.twin_critic:
+                gc2, _ = critic_batch_grads(self.critic2, xs, us, y)
+                self.critic2 = self._step("critic2", self.critic2, _clip(gc2, c.grad_clip), lc)
+            delayed = self.updates % c.policy_delay == 0
+            if delayed:
+                ga, loss_a = actor_batch_grads(self.actor, self.critic, xs, c.actor_objective)
+                self.actor = self._step("actor", self.actor, _clip(ga, c.grad_clip), la)
             if use_target:
                 self.critic_target = polyak(self.critic_target, self.critic, c.target_tau)
-                self.actor_target = polyak(self.actor_target, self.actor, c.target_tau)
+                if c.twin_critic:
+                    self.critic2_target = polyak(self.critic2_target, self.critic2, c.target_tau)
+                if delayed:
+                    self.actor_target = polyak(self.actor_target, self.actor, c.target_tau)
         q_after = self.q(x, self.policy(x))
         reason = ""
         if not (math.isfinite(q_after) and abs(q_after) <= c.q_limit):
@@ -725,12 +764,24 @@ class ADHDPAgent:
         elif not (_finite_and_bounded(self.critic, c.weight_limit) and _finite_and_bounded(self.actor, c.weight_limit)):
             reason = f"a weight is non-finite or exceeds weight_limit {c.weight_limit:g}"
         if reason:
-            self.critic, self.actor, self.critic_target, self.actor_target, self.adam, self.updates = old
+            for n, v in old[0].items():
+                setattr(self, n, v)
+            self.adam, self.updates = old[1], old[2]
             self.diverged = True
             self.diverged_reason = f"diverged at t = {self.time:g}: {reason}; learning stopped"
             out["diverged"] = 1.0
         out.update(q=q_after, critic_error=math.sqrt(2.0 * loss_c), actor_error=loss_a)
         return out
+
+    def _step(self, net: str, p: Params, grads: Params, lr: float) -> Params:
+        """One optimiser step of network ``net`` (its Adam moments are kept in ``self.adam``)."""
+        c = self.cfg
+        if c.optimizer == "adam":
+            p, self.adam[f"{net}.m"], self.adam[f"{net}.v"] = adam_step(
+                p, grads, self.adam[f"{net}.m"], self.adam[f"{net}.v"], self.updates, lr, c.weight_max_norm
+            )
+            return p
+        return _apply(p, grads, lr, c.weight_max_norm)
 
     # -- warm start ---------------------------------------------------------------------------------
     def warm_start(self, xs: np.ndarray, targets: np.ndarray, iterations: int = 400, lr: float = 0.05) -> float:
@@ -778,6 +829,9 @@ class ADHDPAgent:
         if self.cfg.replay and self.buffer is not None:
             d.update({f"critic_target.{k}": v.copy() for k, v in self.critic_target.items()})
             d.update({f"actor_target.{k}": v.copy() for k, v in self.actor_target.items()})
+            if self.cfg.twin_critic:
+                d.update({f"critic2.{k}": v.copy() for k, v in self.critic2.items()})
+                d.update({f"critic2_target.{k}": v.copy() for k, v in self.critic2_target.items()})
             for name, p in self.adam.items():
                 d.update({f"adam.{name}.{k}": v.copy() for k, v in p.items()})
             d["updates"] = np.array(float(self.updates))
@@ -821,9 +875,12 @@ class ADHDPAgent:
         if self.cfg.replay:
             for k, shp in nets.items():
                 net, rest = k.split(".", 1)
-                shapes[f"{net}_target.{rest}"] = shp
-                shapes[f"adam.{net}.m.{rest}"] = shp
-                shapes[f"adam.{net}.v.{rest}"] = shp
+                for name in (net, "critic2") if net == "critic" and self.cfg.twin_critic else (net,):
+                    if name == "critic2":
+                        shapes[f"critic2.{rest}"] = shp
+                    shapes[f"{name}_target.{rest}"] = shp
+                    shapes[f"adam.{name}.m.{rest}"] = shp
+                    shapes[f"adam.{name}.v.{rest}"] = shp
             shapes["updates"] = ()
         return shapes
 
@@ -863,6 +920,9 @@ class ADHDPAgent:
         if self.cfg.replay:
             self.critic_target = net("critic_target.")
             self.actor_target = net("actor_target.")
+            if self.cfg.twin_critic:
+                self.critic2 = net("critic2.")
+                self.critic2_target = net("critic2_target.")
             for name in self.adam:
                 self.adam[name] = net(f"adam.{name}.")
             self.updates = int(float(state["updates"]))

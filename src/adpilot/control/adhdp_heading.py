@@ -80,6 +80,9 @@ class ADHDPHeadingConfig:
         What the networks see (module docstring); ``input_scale`` applies to "paper" only.
     include_integral : bool
         The "markov" observation includes ∫e dt.
+    sqrt_error : bool
+        The "markov" observation also includes sign(e)·√(|e|/π): resolution near the set-point (the
+        time-optimal switching curve of a double integrator is a square root of the error).
     utility : {"eq28", "abs-error", "settling"}
         The utility the critic learns (module docstring).
     settling_band : float
@@ -100,6 +103,7 @@ class ADHDPHeadingConfig:
     warm_start_samples: int = 256
     observation: str = "paper"
     include_integral: bool = True
+    sqrt_error: bool = False
     utility: str = "eq28"
     settling_band: float = 0.02
     action: str = "angle"
@@ -130,7 +134,7 @@ class ADHDPHeadingConfig:
             raise ConfigError("controller.action", self.action, f"must be one of {list(ACTIONS)}")
         if self.action == "rate" and self.observation != "markov":
             raise ConfigError("controller.action", self.action, "'rate' needs observation = 'markov' (δ observed)")
-        for f in ("include_integral", "learning"):
+        for f in ("include_integral", "learning", "sqrt_error"):
             if not isinstance(getattr(self, f), bool):
                 raise ConfigError(f"controller.{f}", getattr(self, f), "must be true or false")
 
@@ -145,7 +149,7 @@ class ADHDPHeadingConfig:
     def n_inputs(self) -> int:
         """Size of the networks' state input."""
         spec = self.obs_spec
-        return 2 if spec is None else spec.size
+        return 2 if spec is None else spec.size + int(self.sqrt_error)
 
     def to_dict(self) -> dict[str, Any]:
         """TOML/JSON-ready mapping."""
@@ -209,8 +213,10 @@ class ADHDPController(Controller):
             return heading_features(obs.error, obs.error_rate, es, eds)
         x = observation_vector(
             self._obs_spec, obs.error, obs.error_rate, self._applied, self._integral, obs.sway, self.rudder_scale
-        )
-        return x.astype(float)
+        ).astype(float)
+        if self.cfg.sqrt_error:
+            x = np.append(x, math.copysign(math.sqrt(abs(obs.error) / math.pi), obs.error))
+        return x
 
     def utility(self, obs: Observation) -> float:
         """The configured utility γ at an observation (eq 28 by default)."""

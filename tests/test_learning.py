@@ -1,0 +1,193 @@
+"""Issue 10 at the edges: `adpilot train --curriculum`, ship changes mid-run, scores, the adapt command."""
+
+import math
+
+import numpy as np
+import pytest
+
+from adpilot.actuator import RUDDER_PRESETS
+from adpilot.benchmark import BenchCell
+from adpilot.cli import main
+from adpilot.control.saved import load_controller, read_meta
+from adpilot.errors import ConfigError
+from adpilot.learning import ADAPTATION_SCENARIOS, adaptation_summary, curve_summary, score_controller, variant_table
+from adpilot.scenarios import Scenario, ShipChange, scenario_from_mapping
+from adpilot.ship import ShipModel
+from adpilot.ship.fleet import FLEET
+from adpilot.sim import RunSpec, run
+from adpilot.sim.plant import discretise
+
+TRAIN = ["train", "--controller", "adhdp-rl", "--rudder", "fast", "--curriculum", "--dt", "0.1"]
+
+
+def test_cli_trains_a_fleet_controller_that_simulate_and_benchmark_accept(tmp_path, capsys):
+    out = tmp_path / "rl.npz"
+    args = [*TRAIN, "--episodes", "2", "--legs", "1", "--leg-s", "30", "--ships", "paper,slow", "--quiet"]
+    assert main([*args, "--out", str(out)]) == 0
+    assert "trained adhdp-rl for 2 episodes" in capsys.readouterr().out
+    meta, _ = read_meta(out)
+    assert meta["ship"] == {} and [h["ship"] for h in meta["history"]] == [h["ship"] for h in meta["history"]]
+    assert {h["ship"] for h in meta["history"]} <= {"paper", "slow"}
+    # simulate accepts it on any fleet ship
+    res = run(RunSpec.create(str(out), scenario="turn-90", ship="mariner", rudder="fast", dt_s=0.1), "compiled")
+    assert res.engine == "python" and np.all(np.isfinite(res.states))
+    # resume to 3 episodes continues the history
+    assert main([*args, "--episodes", "3", "--resume", "--out", str(out)]) == 0
+    assert len(read_meta(out)[0]["history"]) == 3
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--scenario", "turn-90"], "--scenario"),  # both a scenario and a curriculum
+        (["--ships", "paper,titanic"], "titanic"),
+        (["--step-range-deg", "10"], "--step-range-deg"),
+        (["--step-range-deg", "0,90"], "--step-range-deg"),
+        (["--leg-s", "nan"], "--leg-s"),
+    ],
+)
+def test_cli_train_refuses_bad_curricula(tmp_path, capsys, extra, message):
+    assert main([*TRAIN, *extra, "--episodes", "1", "--out", str(tmp_path / "x.npz")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_cli_train_needs_a_scenario_or_a_curriculum(tmp_path, capsys):
+    cmd = ["train", "--controller", "adhdp-rl", "--rudder", "fast", "--out", str(tmp_path / "x.npz")]
+    assert main(cmd) == 2
+    assert "--curriculum" in capsys.readouterr().err
+
+
+def test_cli_adapt_refuses_bad_controller_lists(tmp_path, capsys):
+    assert main(["adapt", "--out", str(tmp_path), "--controllers", "pid-tuned"]) == 2
+    assert "LABEL=SPEC" in capsys.readouterr().err
+    assert main(["adapt", "--out", str(tmp_path), "--controllers", "a=pid-tunedd"]) == 2
+    assert "pid-tunedd" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------------------------
+# ship changes during a run
+# ---------------------------------------------------------------------------------------------
+
+
+def _open_loop(scenario, ship="paper"):
+    table = {"type": "pid", "kp": 0.0, "ki": 0.0, "kd": 0.0, "control_period_s": 0.5}
+    spec = RunSpec.create(table, scenario=scenario, ship=ship, rudder="unlimited", disturbance="none", dt_s=0.1)
+    return run(spec, "compiled")
+
+
+def test_a_ship_change_switches_the_discretised_plant_at_its_time():
+    sc = Scenario("c", ((0.0, 0.5),), 20.0, 0.0, ShipChange(8.0, (("speed_mps", 4.5),)))
+    table = {"type": "pid", "kp": 0.2, "ki": 0.0, "kd": 0.0, "control_period_s": 0.1}
+    spec = RunSpec.create(table, scenario=sc, ship="paper", rudder="unlimited", disturbance="none", dt_s=0.1)
+    res = run(spec, "compiled")
+    assert res.engine == "python"  # the kernel has one plant
+    # replay the recorded rudder through the two discretisations by hand
+    A = discretise(ShipModel(FLEET["paper"]), 0.1)
+    B = discretise(ShipModel(FLEET["slow"]), 0.1)
+    x = np.zeros(3)
+    for k in range(len(res.t) - 1):
+        phi, gd, _ = A if k < 80 else B
+        x = phi @ x + gd * res.rudder[k]
+        np.testing.assert_allclose(res.states[k + 1], x, rtol=1e-9, atol=1e-12)
+    # and the run differs from one without the change only after 8 s
+    plain = Scenario("c", ((0.0, 0.5),), 20.0)
+    ref = run(
+        RunSpec.create(table, scenario=plain, ship="paper", rudder="unlimited", disturbance="none", dt_s=0.1),
+        "compiled",
+    )
+    np.testing.assert_array_equal(res.states[:81], ref.states[:81])
+    assert not np.allclose(res.states[100:], ref.states[100:])
+
+
+def test_scenario_change_round_trips_through_toml_mapping_and_is_validated():
+    sc = ADAPTATION_SCENARIOS["speed-halved"][0]
+    again = scenario_from_mapping(sc.to_dict())
+    assert again == sc
+    with pytest.raises(ConfigError, match=r"scenario\.change\.speed_mpss"):
+        ShipChange(10.0, (("speed_mpss", 4.5),))
+    with pytest.raises(ConfigError, match=r"scenario\.change\.t_s"):
+        Scenario("c", ((0.0, 0.5),), 20.0, 0.0, ShipChange(30.0, (("speed_mps", 4.5),)))
+    with pytest.raises(ConfigError, match=r"scenario\.change"):
+        scenario_from_mapping({**sc.to_dict(), "change": {"speed_mps": 4.5}})
+    with pytest.raises(ConfigError, match="speed_mps"):
+        scenario_from_mapping({**sc.to_dict(), "change": {"t_s": 100.0, "speed_mps": "fast"}})
+
+
+def test_changed_particulars_are_validated_when_the_run_starts():
+    sc = Scenario("c", ((0.0, 0.5),), 20.0, 0.0, ShipChange(8.0, (("speed_mps", -4.5),)))
+    with pytest.raises(ConfigError, match="speed"):
+        _open_loop(sc)
+
+
+def test_adaptation_scenarios_change_to_the_named_fleet_ship():
+    for name, (sc, ship) in ADAPTATION_SCENARIOS.items():
+        assert sc.change is not None, name
+        assert sc.change.apply(FLEET["paper"]) == FLEET[ship]
+
+
+# ---------------------------------------------------------------------------------------------
+# scores
+# ---------------------------------------------------------------------------------------------
+
+
+def test_score_matches_the_leaderboard_definition_for_a_fixed_controller():
+    cells = [BenchCell("paper", "stbd-10"), BenchCell("slow", "stbd-10")]
+    bounds = {"paper:10": 20.0, "slow:10": 40.0}
+    s = score_controller("pid-tuned", cells, bounds, seeds=(0, 1))
+    from adpilot.metrics import leg_metrics
+
+    ratios = []
+    for c in cells:
+        st = []
+        for seed in (0, 1):
+            spec = RunSpec.create(
+                "pid-tuned",
+                scenario=c.scenario,
+                ship=c.ship,
+                rudder="fast",
+                disturbance="default",
+                dt_s=0.05,
+                seed=seed,
+            )
+            st.append(leg_metrics(run(spec, "compiled"))[0]["settling_time_s"] / bounds[f"{c.ship}:10"])
+        ratios.append(float(np.median(st)))
+    assert [c["ratio"] for c in s["cells"]] == pytest.approx(ratios, rel=1e-12)
+    assert s["score"] == pytest.approx(math.sqrt(ratios[0] * ratios[1]), rel=1e-12)
+    assert s["worst"] == pytest.approx(max(ratios))
+
+
+def test_curve_and_adaptation_summaries_are_medians_over_seeds():
+    rows = [{"algo": "adhdp", "episode": 10, "env_steps": 100, "score": v, "good_share": 1.0} for v in (1.0, 2.0, 9.0)]
+    (s,) = curve_summary(rows)
+    assert s["score_median"] == 2.0 and s["seeds"] == 3 and s["score_p10"] == pytest.approx(1.2)
+    a = [
+        {
+            "scenario": "x",
+            "controller": "c",
+            "ratio_after": r,
+            "iae_after_rad_s": 1.0,
+            "settled_after": math.isfinite(r),
+        }
+        for r in (1.0, math.inf, math.inf)
+    ]
+    (t,) = adaptation_summary(a)
+    assert math.isinf(t["ratio_after_median"]) and t["settled_share"] == pytest.approx(1 / 3)
+
+
+def test_variant_table_applies_dotted_overrides_without_touching_the_preset():
+    from adpilot.control.registry import ADHDP_RL
+
+    t = variant_table("adhdp-rl", {"agent.n_step": 1, "action": "angle"})
+    assert t["agent"]["n_step"] == 1 and t["action"] == "angle" and t["type"] == "adhdp"
+    assert ADHDP_RL["agent"]["n_step"] != 1
+    ctrl = RunSpec.create(t, rudder="fast").build_controller()
+    assert ctrl.cfg.agent.n_step == 1
+
+
+def test_fleet_controller_file_is_refused_for_another_rudder(tmp_path):
+    out = tmp_path / "rl.npz"
+    assert main([*TRAIN, "--episodes", "1", "--legs", "1", "--leg-s", "10", "--quiet", "--out", str(out)]) == 0
+    with pytest.raises(ConfigError, match="rudder"):
+        load_controller(out, rudder=RUDDER_PRESETS["solas"])
