@@ -85,6 +85,13 @@ MANOEUVRES: dict[str, Scenario] = {
     "river-port": _river("river-port", -1.0),
 }
 
+#: Manoeuvres outside the benchmark, for choosing among trained controllers (validation, not test):
+#: 20° to starboard and 60° to port.
+VALIDATION_MANOEUVRES: dict[str, Scenario] = {
+    "stbd-20": _turn("stbd-20", 20.0),
+    "port-60": _turn("port-60", -60.0),
+}
+
 #: The quick benchmark (CI): two ships, three manoeuvres.
 QUICK_SHIPS = ("paper", "unstable")
 QUICK_MANOEUVRES = ("stbd-10", "port-90", "river-stbd")
@@ -108,7 +115,7 @@ class BenchCell:
     @property
     def scenario(self) -> Scenario:
         """The manoeuvre's scenario."""
-        return MANOEUVRES[self.manoeuvre]
+        return MANOEUVRES[self.manoeuvre] if self.manoeuvre in MANOEUVRES else VALIDATION_MANOEUVRES[self.manoeuvre]
 
     def steps_deg(self) -> list[float]:
         """|step| of each leg [deg] (each leg starts from rest at the previous set-point)."""

@@ -300,7 +300,9 @@ def _curriculum(args: argparse.Namespace):
 
     ships = tuple(FLEET) if args.ships in (None, "all") else tuple(x.strip() for x in args.ships.split(","))
     lo, hi = _floats(args.step_range_deg, "--step-range-deg", 2)
-    return Curriculum(ships=ships, step_range_deg=(lo, hi), legs=args.legs, leg_s=args.leg_s)
+    return Curriculum(
+        ships=ships, step_range_deg=(lo, hi), legs=args.legs, leg_s=args.leg_s, log_uniform=not args.uniform_steps
+    )
 
 
 def cmd_train(args: argparse.Namespace) -> int:
@@ -697,6 +699,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.add_argument("--ships", help="fleet ships of the curriculum, comma-separated, or 'all' (default)")
     s.add_argument("--step-range-deg", default="5,180", metavar="LO,HI", help="course changes of the curriculum")
+    s.add_argument("--uniform-steps", action="store_true", help="step sizes uniform, not log-uniform, in the range")
     s.add_argument("--legs", type=_count(100), default=2, help="course changes per curriculum episode")
     s.add_argument("--leg-s", type=float, default=150.0, help="length of each curriculum leg [s]")
     s.add_argument("--dt", type=float, help="integration step [s] (default: the run default)")

@@ -40,13 +40,17 @@ from .sim import RunSpec, run
 __all__ = [
     "ADAPTATION_SCENARIOS",
     "CURVE_CELLS",
+    "VALIDATION_CELLS",
     "adaptation",
     "learning_curves",
     "score_controller",
 ]
 
-#: The cells a learning curve is scored on: every fleet ship, a small turn and a large one.
+#: The cells a learning curve is scored on: every fleet ship, a small turn and a large one (benchmark cells).
 CURVE_CELLS = tuple(BenchCell(s, m) for s in FLEET for m in ("port-10", "stbd-90"))
+#: The cells the best checkpoint of a training run is chosen on: every ship, 20° and 60° turns, which
+#: the benchmark does not contain (so the choice does not look at the test cells).
+VALIDATION_CELLS = tuple(BenchCell(s, m) for s in FLEET for m in ("stbd-20", "port-60"))
 
 
 def _progress(msg: str, quiet: bool) -> None:
@@ -78,14 +82,20 @@ def score_controller(
     *,
     seeds: tuple[int, ...] = (0,),
     engine: str = "compiled",
+    frozen: bool = False,
 ) -> dict[str, Any]:
     """The leaderboard score of ``controller`` (an object, or a spec/table) on ``cells``.
+
+    ``frozen``: score the object's frozen copy (its policy without exploration or learning, as a
+    learning curve scores a policy); otherwise each run starts from a copy that keeps learning.
 
     Returns ``score`` (geometric mean over cells of the median settling ÷ bound, a cell that never
     settles counted at Σ windows ÷ Σ bounds), ``worst``, ``good_share`` (settled with median overshoot
     ≤ 5 %), ``settled_share`` and ``cells`` (per-cell medians).
     """
     live = not isinstance(controller, (str, dict))
+    if live and frozen:
+        controller = controller.frozen_copy()
     per_cell = []
     for cell in cells:
         bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.steps_deg())
@@ -128,6 +138,11 @@ def score_controller(
 CURVE_COLUMNS = ("algo", "seed", "episode", "env_steps", "score", "worst", "good_share", "settled_share", "wall_s")
 
 
+def _period(controller: Any) -> float:
+    """The control period [s] of a controller spec."""
+    return float(RunSpec.create(controller, rudder=BENCH_RUDDER).controller["control_period_s"])
+
+
 def _train_adhdp(item: tuple) -> list[dict[str, Any]]:
     controller, seed, episodes, eval_every, out, bounds, cells, engine = item
     from .actuator import RUDDER_PRESETS
@@ -138,7 +153,9 @@ def _train_adhdp(item: tuple) -> list[dict[str, Any]]:
     t0 = time.monotonic()
 
     def evaluate(ctrl):
-        return {k: v for k, v in score_controller(ctrl, cells, bounds, engine=engine).items() if k != "cells"}
+        sc = score_controller(ctrl, cells, bounds, engine=engine, frozen=True)
+        val = score_controller(ctrl, VALIDATION_CELLS, bounds, engine=engine, frozen=True)
+        return {**{k: v for k, v in sc.items() if k != "cells"}, "validation": val["score"]}
 
     _, hist = train_controller(
         controller,
@@ -156,7 +173,7 @@ def _train_adhdp(item: tuple) -> list[dict[str, Any]]:
         quiet=True,
         engine=engine,
     )
-    steps_per_episode = round(Curriculum().legs * Curriculum().leg_s / 0.5)
+    steps_per_episode = round(Curriculum().legs * Curriculum().leg_s / _period(controller))
     rows = []
     for r in hist:
         if "eval" in r:
@@ -176,7 +193,7 @@ def _train_adhdp(item: tuple) -> list[dict[str, Any]]:
 
 
 def _train_sac(item: tuple) -> list[dict[str, Any]]:
-    seed, episodes, eval_every, out, bounds, cells = item
+    seed, episodes, eval_every, out, bounds, cells, period = item
     import gymnasium as gym
     import torch
     from stable_baselines3 import SAC
@@ -196,10 +213,11 @@ def _train_sac(item: tuple) -> list[dict[str, Any]]:
         duration_s=cur.legs * cur.leg_s,
         step_range_deg=cur.step_range_deg,
         dt=BENCH_DT_S,
-        max_episode_steps=round(cur.legs * cur.leg_s / 0.5),
+        control_period_s=period,
+        max_episode_steps=round(cur.legs * cur.leg_s / period),
     )
     env.reset(seed=seed)
-    steps_per_episode = round(cur.legs * cur.leg_s / 0.5)
+    steps_per_episode = round(cur.legs * cur.leg_s / period)
     cells = [BenchCell(*c) for c in cells]
     rows: list[dict[str, Any]] = []
     t0 = time.monotonic()
@@ -211,7 +229,15 @@ def _train_sac(item: tuple) -> list[dict[str, Any]]:
             if n % (eval_every * steps_per_episode) == 0:
                 path = folder / f"sac-seed{seed}-{n}.zip"
                 self.model.save(str(path))
-                sc = score_controller(f"sb3:{path}", cells, bounds)
+                table = {
+                    "type": "policy",
+                    "name": "sac",
+                    "sb3": str(path),
+                    "algo": "SAC",
+                    "include_integral": False,
+                    "control_period_s": period,
+                }
+                sc = score_controller(table, cells, bounds)
                 rows.append(
                     {
                         "algo": "sac",
@@ -249,7 +275,7 @@ def learning_curves(
     if episodes % eval_every:
         raise ConfigError("--eval-every", eval_every, f"must divide --episodes ({episodes})")
     cells = list(CURVE_CELLS)
-    bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
+    bounds = bench_bounds(out, cells + list(VALIDATION_CELLS), workers=workers, quiet=quiet)
     t0 = time.monotonic()
     cell_items = tuple((c.ship, c.manoeuvre) for c in cells)
     _progress(f"learning curves: {controller} × {seeds} seeds × {episodes} episodes", quiet)
@@ -259,7 +285,8 @@ def learning_curves(
     t_sac = 0.0
     if sac:
         _progress(f"learning curves: SAC × {seeds} seeds × {episodes} episodes", quiet)
-        items2 = [(s, episodes, eval_every, str(out), bounds, cell_items) for s in range(seeds)]
+        period = _period(controller)  # SAC steps the env at the ADHDP's period: equal environment steps
+        items2 = [(s, episodes, eval_every, str(out), bounds, cell_items, period) for s in range(seeds)]
         rows += [r for rs in _pool_map(_train_sac, items2, workers) for r in rs]
         t_sac = time.monotonic() - t0 - t_adhdp
     write_csv(out / "curves.csv", CURVE_COLUMNS, [[r[c] for c in CURVE_COLUMNS] for r in rows])
@@ -484,7 +511,7 @@ def _ablation_one(item: tuple) -> dict[str, Any]:
         quiet=True,
         engine=engine,
     )
-    sc = score_controller(ctrl, CURVE_CELLS, bounds, engine=engine)
+    sc = score_controller(ctrl, CURVE_CELLS, bounds, engine=engine, frozen=True)
     return {
         "variant": variant,
         "seed": seed,

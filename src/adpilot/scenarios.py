@@ -252,12 +252,18 @@ def get_scenario(name_or_path: str) -> Scenario:
 
 
 def random_scenario(
-    rng, step_range_deg: tuple[float, float], legs: int, duration_s: float, name: str = "random"
+    rng,
+    step_range_deg: tuple[float, float],
+    legs: int,
+    duration_s: float,
+    name: str = "random",
+    log_uniform: bool = False,
 ) -> Scenario:
     """A random course-change sequence (start heading uniform in ±180°, then ``legs`` set-points).
 
     One set-point every ``duration_s / legs`` s, each a step of |size| uniform in ``step_range_deg`` [deg] to
-    either side (headings kept inside :data:`HEADING_RANGE_DEG`). Drawn from the generator ``rng``.
+    either side (headings kept inside :data:`HEADING_RANGE_DEG`); with ``log_uniform`` the log of
+    |size| is uniform (as many 5–10° steps as 90–180° ones). Drawn from the generator ``rng``.
 
     Used by the Gymnasium env's random set-points and by the training curriculum (one definition).
     """
@@ -267,7 +273,8 @@ def random_scenario(
     h = start
     leg = duration_s / legs
     for i in range(legs):
-        step = float(rng.uniform(lo, hi)) * (1.0 if rng.random() < 0.5 else -1.0)
+        size = math.exp(rng.uniform(math.log(lo), math.log(hi))) if log_uniform else rng.uniform(lo, hi)
+        step = float(size) * (1.0 if rng.random() < 0.5 else -1.0)
         h = h + step
         if abs(h) > 360.0:  # stay inside the scenario's heading range
             h -= math.copysign(360.0, h)

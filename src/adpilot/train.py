@@ -55,12 +55,15 @@ class Curriculum:
         Course changes per episode.
     leg_s : float
         Length of each leg [s].
+    log_uniform : bool
+        Step sizes log-uniform in the range (as many 5–10° steps as 90–180° ones; default), else uniform.
     """
 
     ships: tuple[str, ...] = tuple(FLEET)
     step_range_deg: tuple[float, float] = (5.0, 180.0)
     legs: int = 2
     leg_s: float = 150.0
+    log_uniform: bool = True
 
     def __post_init__(self) -> None:
         if not self.ships:
@@ -77,7 +80,8 @@ class Curriculum:
         """The ship and scenario of episode ``k`` for ``seed``."""
         rng = np.random.default_rng(np.random.SeedSequence([seed, k]).spawn(1)[0])
         ship = self.ships[int(rng.integers(len(self.ships)))]
-        return ship, random_scenario(rng, self.step_range_deg, self.legs, self.legs * self.leg_s, f"curriculum-{k}")
+        duration = self.legs * self.leg_s
+        return ship, random_scenario(rng, self.step_range_deg, self.legs, duration, f"curriculum-{k}", self.log_uniform)
 
 
 def _episode_seed(seed: int, k: int) -> int:
@@ -108,7 +112,8 @@ def train_controller(
     with a ``curriculum``, the episode's ship and scenario), run on ``engine`` with the controller
     kept between episodes (both engines leave it in the same state). ``evaluate(controller)``, if
     given, is called on a copy every ``eval_every`` episodes (and after the last); its result is kept
-    in the history row as ``eval``.
+    in the history row as ``eval``; if it has a ``validation`` score, the checkpoint with the lowest
+    one so far is also saved as :func:`best_path` (``X-best.npz``).
 
     Returns the trained controller and the per-episode history (IAE, settling time of each leg,
     divergence events, ship, wall time).
@@ -180,6 +185,11 @@ def train_controller(
             row["eval"] = evaluate(copy.deepcopy(ctrl))
         history.append(row)
         _save(ctrl, out, save_ship, rudder, history)
+        val = row.get("eval", {}).get("validation")
+        if val is not None:
+            prior = [h["eval"]["validation"] for h in history[:-1] if "validation" in h.get("eval", {})]
+            if not prior or val < min(prior):  # the best checkpoint so far (on validation cells)
+                _save(ctrl, best_path(out), save_ship, rudder, history)
         if not quiet:
             st = ", ".join("—" if math.isnan(s) else f"{s:.1f}" for s in row["settling_time_s"])
             ev = f", score {row['eval'].get('score', math.nan):.3f}" if "eval" in row else ""
@@ -191,6 +201,12 @@ def train_controller(
                 flush=True,
             )
     return ctrl, history
+
+
+def best_path(out: str | Path) -> Path:
+    """Where :func:`train_controller` keeps the checkpoint with the best validation score (``X-best.npz``)."""
+    out = Path(out)
+    return out.with_name(out.stem + "-best.npz")
 
 
 def _save(ctrl: Controller, out: Path, ship: ShipModel | None, rudder: RudderLimits, history: list) -> None:

@@ -196,22 +196,35 @@ def test_settling_utility_counts_time_outside_the_band():
     assert c.utility(_obs(1.0, -0.03)) == pytest.approx(1.0 + 0.03 / math.pi)
 
 
-def test_rate_action_moves_the_rudder_by_at_most_one_period_of_travel():
+def test_rate_action_maps_onto_the_reachable_rudder_range():
+    from adpilot.control.adhdp_heading import rate_action_command
+
+    lim, travel = 0.6, 0.06
+    for sign in (-1.0, 1.0):
+        # interior: δ moves by u·travel in turning-effort terms
+        assert rate_action_command(0.5, 0.1, sign, travel, lim) == pytest.approx(0.1 + sign * 0.03)
+        assert rate_action_command(0.0, 0.1, sign, travel, lim) == pytest.approx(0.1)
+        # at a limit every u still has its own effect: +1 holds, −1 moves back a full travel
+        at = sign * lim
+        assert rate_action_command(1.0, at, sign, travel, lim) == pytest.approx(at)
+        assert rate_action_command(-1.0, at, sign, travel, lim) == pytest.approx(at - sign * travel)
+        us = np.linspace(-0.999, 0.999, 41)
+        for d in (-lim, -0.58, 0.0, 0.59, lim):
+            cmds = np.array([rate_action_command(u, d, sign, travel, lim) for u in us])
+            assert np.all(np.abs(cmds) <= lim + 1e-15)
+            assert np.all(np.abs(cmds - d) <= travel + 1e-15)
+            assert np.all(np.diff(sign * cmds) > 0)  # strictly increasing effort: no dead zone
+
+
+def test_rate_action_controller_commands_through_the_mapping():
+    from adpilot.control.adhdp_heading import rate_action_command
+
     c = make_controller("adhdp-rl", rudder=FAST)
     c.reset(np.random.default_rng(0))
     ctx = c.context
     travel = ctx.max_rudder_rate_radps * ctx.control_period_s
-    o = _obs(0.0, 0.4)
-    cmd = c.act(o)
-    u = c._u_last
-    assert cmd == pytest.approx(ctx.rudder_sign * u * travel)
-    # with the rudder at its limit the command stays at the limit
-    c.learn(o, ctx.rudder_sign * ctx.max_rudder_rad, 0.0, _obs(0.5, 0.4))
-    cmd2 = c.act(_obs(0.5, 0.4))
-    assert abs(cmd2) <= ctx.max_rudder_rad + 1e-15
-    assert cmd2 == pytest.approx(
-        min(max(ctx.rudder_sign * ctx.max_rudder_rad + ctx.rudder_sign * c._u_last * travel, -0.611), 0.611), abs=1e-3
-    )
+    cmd = c.act(_obs(0.0, 0.4))
+    assert cmd == rate_action_command(c._u_last, 0.0, ctx.rudder_sign, travel, ctx.max_rudder_rad)
 
 
 def test_frozen_copy_neither_explores_nor_learns():
@@ -235,7 +248,7 @@ def test_frozen_copy_neither_explores_nor_learns():
 # training: determinism, resume, save/load of a fleet-trained controller
 # ---------------------------------------------------------------------------------------------
 
-SHORT = Curriculum(ships=("paper", "unstable"), legs=1, leg_s=80.0)
+SHORT = Curriculum(ships=("paper", "unstable"), legs=1, leg_s=150.0)
 
 
 def _train(tmp_path, name, episodes, seed=0, resume=False):
@@ -302,3 +315,49 @@ def test_curriculum_is_a_function_of_seed_and_episode():
         Curriculum(ships=("paper", "titanic"))
     with pytest.raises(ConfigError, match="step-range"):
         Curriculum(step_range_deg=(0.0, 10.0))
+
+
+def test_log_uniform_curriculum_draws_as_many_small_steps_as_large_ones():
+    def sizes(cur):
+        out = []
+        for k in range(400):
+            _, sc = cur.episode(5, k)
+            prev = sc.initial_heading_rad
+            for _, h in sc.setpoints:
+                d = abs(math.degrees(h - prev))
+                out.append(min(d, abs(d - 360.0)))
+                prev = h
+        return np.array(out)
+
+    log, lin = sizes(Curriculum()), sizes(Curriculum(log_uniform=False))
+    # log-uniform on [5, 180]: P(< 10°) = ln 2 / ln 36 ≈ 0.19; uniform: 5/175 ≈ 0.03
+    assert np.mean(log < 10.0) == pytest.approx(math.log(2) / math.log(36), abs=0.05)
+    assert np.mean(lin < 10.0) == pytest.approx(5 / 175, abs=0.03)
+
+
+def test_the_best_validation_checkpoint_is_kept(tmp_path):
+    from adpilot.train import best_path
+
+    scores = iter([3.0, 2.0, 2.5])
+
+    def evaluate(ctrl):
+        return {"score": 0.0, "validation": next(scores)}
+
+    out = tmp_path / "v.npz"
+    train_controller(
+        "adhdp-rl",
+        None,
+        ship=ShipModel(),
+        rudder=FAST,
+        episodes=3,
+        seed=0,
+        out=out,
+        curriculum=Curriculum(ships=("paper",), legs=1, leg_s=20.0),
+        dt=0.1,
+        quiet=True,
+        evaluate=evaluate,
+        eval_every=1,
+    )
+    best = read_meta(best_path(out))[0]["history"]
+    assert len(best) == 2 and best[-1]["eval"]["validation"] == 2.0  # saved after episode 2, not 3
+    assert len(read_meta(out)[0]["history"]) == 3

@@ -26,9 +26,10 @@ Options for learning the task from random weights (issue 10; defaults = the pape
   (γ = 1 while |e| is outside ±``settling_band`` of the present leg's step, plus |e|/π: the
   discounted return counts the time spent outside the settling band, the benchmark's objective).
 - ``action`` = "angle" (u·δ_scale is the rudder command, the paper) / "rate": u is the rudder *rate*,
-  δ_c = clip(δ + u·δ̇_max·T, ±δ_max) (a rate-limited rudder makes the angle command's size irrelevant
-  beyond one period's travel, so Q hardly depends on it and the actor chatters between ±1; with
-  the rate as action every u has its own effect). Needs a rate-limited rudder and "markov".
+  δ_c = δ + u·δ̇_max·T, with u mapped onto the range reachable within the angle limits
+  (:func:`rate_action_command`). A rate-limited rudder makes an angle command's size irrelevant
+  beyond one period's travel, so Q hardly depends on it and the actor chatters between ±1; with the
+  rate as action every u has its own effect. Needs a rate-limited rudder and "markov".
 - ``learning`` = true / false: false is the frozen copy (acts with the weights it has, never
   explores or learns).
 """
@@ -83,6 +84,9 @@ class ADHDPHeadingConfig:
     sqrt_error : bool
         The "markov" observation also includes sign(e)·√(|e|/π): resolution near the set-point (the
         time-optimal switching curve of a double integrator is a square root of the error).
+    relative_error : bool
+        The "markov" observation also includes e / |step of the present leg| (clipped to ±2): every
+        leg's settling band at the same place, ±``settling_band``.
     utility : {"eq28", "abs-error", "settling"}
         The utility the critic learns (module docstring).
     settling_band : float
@@ -104,6 +108,7 @@ class ADHDPHeadingConfig:
     observation: str = "paper"
     include_integral: bool = True
     sqrt_error: bool = False
+    relative_error: bool = False
     utility: str = "eq28"
     settling_band: float = 0.02
     action: str = "angle"
@@ -134,7 +139,7 @@ class ADHDPHeadingConfig:
             raise ConfigError("controller.action", self.action, f"must be one of {list(ACTIONS)}")
         if self.action == "rate" and self.observation != "markov":
             raise ConfigError("controller.action", self.action, "'rate' needs observation = 'markov' (δ observed)")
-        for f in ("include_integral", "learning", "sqrt_error"):
+        for f in ("include_integral", "learning", "sqrt_error", "relative_error"):
             if not isinstance(getattr(self, f), bool):
                 raise ConfigError(f"controller.{f}", getattr(self, f), "must be true or false")
 
@@ -149,7 +154,7 @@ class ADHDPHeadingConfig:
     def n_inputs(self) -> int:
         """Size of the networks' state input."""
         spec = self.obs_spec
-        return 2 if spec is None else spec.size + int(self.sqrt_error)
+        return 2 if spec is None else spec.size + int(self.sqrt_error) + int(self.relative_error)
 
     def to_dict(self) -> dict[str, Any]:
         """TOML/JSON-ready mapping."""
@@ -161,6 +166,19 @@ class ADHDPHeadingConfig:
         if isinstance(data, dict) and isinstance(data.get("agent"), dict):
             data = {**data, "agent": ADHDPConfig.from_dict(data["agent"], "controller.agent")}
         return config_from_mapping(cls, data, "controller")
+
+
+def rate_action_command(u: float, applied: float, sign: float, travel: float, limit: float) -> float:
+    """The rudder command [rad] of the "rate" action u ∈ (−1, 1).
+
+    In turning-effort terms p = sign·δ, the reachable range in one period is
+    [lo, hi] = [max(p − travel, −limit), min(p + travel, limit)]; u maps affinely onto it,
+    p_c = lo + (u + 1)(hi − lo)/2, so away from the limits p_c = p + u·travel, and at a limit every u
+    still has its own effect (no dead half of the action range for the critic to learn nothing from).
+    """
+    p = sign * applied
+    lo, hi = max(p - travel, -limit), min(p + travel, limit)
+    return sign * (lo + 0.5 * (u + 1.0) * (hi - lo))
 
 
 def heading_features(e: float, e_dot: float, e_scale: float, edot_scale: float) -> np.ndarray:
@@ -216,6 +234,10 @@ class ADHDPController(Controller):
         ).astype(float)
         if self.cfg.sqrt_error:
             x = np.append(x, math.copysign(math.sqrt(abs(obs.error) / math.pi), obs.error))
+        if self.cfg.relative_error:
+            step = self._leg_step if math.isfinite(self._leg_step) and self._leg_step > 0 else abs(obs.error)
+            rel = obs.error / step if step > 0 else 0.0
+            x = np.append(x, min(max(rel, -2.0), 2.0))
         return x
 
     def utility(self, obs: Observation) -> float:
@@ -280,9 +302,13 @@ class ADHDPController(Controller):
             self._x_prev, self._u_last = x, u
             self._integral += obs.error * self.context.control_period_s
             if self.cfg.action == "rate":
-                ctx = self.context
-                step = u * ctx.max_rudder_rate_radps * ctx.control_period_s
-                return min(max(self._applied + ctx.rudder_sign * step, -ctx.max_rudder_rad), ctx.max_rudder_rad)
+                return rate_action_command(
+                    u,
+                    self._applied,
+                    self.context.rudder_sign,
+                    self.context.max_rudder_rate_radps * self.context.control_period_s,
+                    self.context.max_rudder_rad,
+                )
         return self.context.rudder_sign * self.rudder_scale * u
 
     def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
@@ -299,6 +325,16 @@ class ADHDPController(Controller):
         if not self.cfg.learning or x_prev is None:
             return {}
         return self.agent.learn(x_prev, np.array([self._u_last]), self.utility(obs), self.features(obs))
+
+    def frozen_copy(self) -> ADHDPController:
+        """A copy with the same weights that neither explores nor learns (``learning = false``)."""
+        import copy
+        import dataclasses
+
+        new = copy.deepcopy(self)
+        new.cfg = dataclasses.replace(self.cfg, learning=False, name=f"{self.cfg.name}-frozen")
+        new.name = new.cfg.name
+        return new
 
     @property
     def diverged(self) -> bool:

@@ -275,14 +275,17 @@ ADHDP_PAPER = {
 }
 
 #: ADHDP set up to learn the heading task from random weights (issue 10; docs/learning.md): the
-#: markov observation, the rudder rate as action, the settling utility, replay with 5-step returns,
-#: target networks, Adam, exploration decaying over ~70 training episodes, gradient clipping; an odd
-#: (bias-free) actor.
+#: markov observation with √e and e/step features, the rudder rate as action, the settling utility,
+#: replay with 5-step returns, twin critics and target networks with policy smoothing and a delayed
+#: actor (TD3's three parts), Adam, exploration decaying over ~70 training episodes, gradient
+#: clipping, a 1 s control period with α = 0.98 (a 50 s horizon); an odd (bias-free) actor.
 ADHDP_RL = {
     "name": "adhdp-rl",
     "warm_start": "none",
     "observation": "markov",
     "include_integral": False,
+    "sqrt_error": True,
+    "relative_error": True,
     "utility": "settling",
     "action": "rate",
     "agent": {
@@ -292,8 +295,8 @@ ADHDP_RL = {
         "actor_bias": False,
         "alpha": 0.98,
         "optimizer": "adam",
-        "critic_lr": {"initial": 1e-3, "final": 1e-3},
-        "actor_lr": {"initial": 1e-3, "final": 1e-3},
+        "critic_lr": {"initial": 1e-3, "final": 2e-4, "time_constant": 30000.0},
+        "actor_lr": {"initial": 1e-3, "final": 1e-4, "time_constant": 30000.0},
         "exploration_std": {"initial": 0.3, "final": 0.0, "time_constant": 20000.0},
         "replay_size": 100000,
         "batch_size": 64,
@@ -301,6 +304,9 @@ ADHDP_RL = {
         "n_step": 5,
         "target_tau": 0.005,
         "grad_clip": 10.0,
+        "twin_critic": True,
+        "policy_delay": 2,
+        "target_noise": 0.2,
     },
 }
 
@@ -313,7 +319,7 @@ CONTROLLER_PRESETS.update(
         "adhdp-frozen": ("adhdp", {"name": "adhdp-frozen", "agent": _NO_LEARNING}, 0.5),
         "adhdp-cold": ("adhdp", {"name": "adhdp-cold", "warm_start": "none"}, 0.5),
         "adhdp-paper": ("adhdp", ADHDP_PAPER, 0.01),
-        "adhdp-rl": ("adhdp", ADHDP_RL, 0.5),
+        "adhdp-rl": ("adhdp", ADHDP_RL, 1.0),
         "rbf": ("rbf", {"name": "rbf"}, 0.1),
         "parallel": ("parallel", {"name": "parallel", "selection": "lesser", "actor": {"name": "adhdp"}}, 0.5),
         "parallel-paper": ("parallel", {"name": "parallel-paper", "selection": "lesser", "actor": ADHDP_PAPER}, 0.01),
