@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 OUT    ?= results
 SEEDS  ?= 20
 
-.PHONY: reproduce reproduce-quick benchmark benchmark-quick test lint bench clean
+.PHONY: reproduce reproduce-quick benchmark benchmark-quick learning test lint bench clean
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,13 @@ benchmark: $(VENV)/.core
 benchmark-quick: $(VENV)/.core
 	$(BIN)/adpilot benchmark --out $(OUT)-benchmark-quick --quick
 
+# learning from random weights (docs/learning.md): curves of ADHDP and SAC over 5 training seeds, the
+# ablation, the adaptation scenarios (needs the sb3 extra for SAC)
+learning: $(VENV)/.dev
+	$(BIN)/adpilot learning --out $(OUT)-learning --seeds 5 --episodes 150 --eval-every 15
+	$(BIN)/adpilot learning --out $(OUT)-learning/ablation --ablation --seeds 2 --episodes 100
+	$(BIN)/adpilot adapt --out $(OUT)-learning/adapt --controllers on=adhdp-trained,frozen=frozen:adhdp-trained,pid=pid-tuned,mpc=mpc-adaptive
+
 test: $(VENV)/.dev
 	$(BIN)/python -m pytest
 
@@ -52,4 +59,4 @@ bench: $(VENV)/.bench
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) results results-quick results-benchmark results-benchmark-quick .pytest_cache
+	rm -rf $(VENV) results results-quick results-benchmark results-benchmark-quick results-learning .pytest_cache

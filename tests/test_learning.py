@@ -191,3 +191,27 @@ def test_fleet_controller_file_is_refused_for_another_rudder(tmp_path):
     assert main([*TRAIN, "--episodes", "1", "--legs", "1", "--leg-s", "10", "--quiet", "--out", str(out)]) == 0
     with pytest.raises(ConfigError, match="rudder"):
         load_controller(out, rudder=RUDDER_PRESETS["solas"])
+
+
+def test_frozen_prefix_runs_the_saved_controller_without_learning(tmp_path):
+    out = tmp_path / "rl.npz"
+    assert main([*TRAIN, "--episodes", "1", "--legs", "1", "--leg-s", "300", "--quiet", "--out", str(out)]) == 0
+    on = RunSpec.create(str(out), scenario="turn-90-long", rudder="fast", dt_s=0.1)
+    off = RunSpec.create(f"frozen:{out}", scenario="turn-90-long", rudder="fast", dt_s=0.1)
+    assert off.controller["learning"] is False and on.key() != off.key()
+    c_on, c_off = on.build_controller(), off.build_controller()
+    assert c_off.cfg.learning is False and c_on.cfg.learning is True
+    before = c_off.state_dict()
+    run(off, "compiled", controller=c_off, reset=False)
+    for k, v in c_off.state_dict().items():
+        np.testing.assert_array_equal(v, before[k])
+    with pytest.raises(ConfigError, match="frozen:"):
+        RunSpec.create("frozen:pid-tuned", rudder="fast")
+
+
+def test_packaged_names_resolve_only_for_known_names():
+    from adpilot.control.saved import packaged_controller_path
+
+    assert packaged_controller_path("pid-tuned") is None
+    p = packaged_controller_path("adhdp-trained")
+    assert p is not None and p.name == "adhdp-trained.npz"

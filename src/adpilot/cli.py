@@ -338,9 +338,22 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 
 def cmd_learning(args: argparse.Namespace) -> int:
-    """``adpilot learning``: learning curves of ADHDP (and SAC) from random weights."""
-    from .learning import learning_curves
+    """``adpilot learning``: learning curves of ADHDP (and SAC) from random weights, or the ablation."""
+    from .learning import ablation, learning_curves
 
+    if args.ablation:
+        variants = tuple(v.strip() for v in args.variants.split(";")) if args.variants else None
+        rows = ablation(
+            args.out,
+            seeds=args.seeds,
+            episodes=args.episodes,
+            variants=variants,
+            workers=args.workers,
+            quiet=args.quiet,
+            engine=args.engine,
+        )
+        print(f"ablation: {len(rows)} trained controllers into {args.out} (ablation.md, ablation.csv)")
+        return 0
     s = learning_curves(
         args.out,
         seeds=args.seeds,
@@ -721,6 +734,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--episodes", type=_count(100_000), default=100)
     s.add_argument("--eval-every", type=_count(100_000), default=20)
     s.add_argument("--no-sac", action="store_true", help="ADHDP only (SAC needs the optional extra sb3)")
+    s.add_argument("--ablation", action="store_true", help="train the ablation variants instead (docs/learning.md)")
+    s.add_argument("--variants", help="ablation variants to run, separated by ';' (default: all)")
     s.add_argument("--workers", type=_count(256), default=os.cpu_count() or 1)
     s.add_argument("--quiet", action="store_true")
     _engine_flag(s)

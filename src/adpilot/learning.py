@@ -274,6 +274,11 @@ def learning_curves(
     out.mkdir(parents=True, exist_ok=True)
     if episodes % eval_every:
         raise ConfigError("--eval-every", eval_every, f"must divide --episodes ({episodes})")
+    if sac:
+        import importlib.util
+
+        if importlib.util.find_spec("stable_baselines3") is None:
+            raise ConfigError("--no-sac", False, "SAC needs the optional extra sb3 (pip install 'adpilot[sb3]')")
     cells = list(CURVE_CELLS)
     bounds = bench_bounds(out, cells + list(VALIDATION_CELLS), workers=workers, quiet=quiet)
     t0 = time.monotonic()
@@ -462,12 +467,22 @@ ABLATIONS: dict[str, dict[str, Any]] = {
         "agent.actor_lr": {"initial": 0.01, "final": 0.01},
     },
     "no exploration": {"agent.exploration_std": {"initial": 0.0, "final": 0.0}},
-    "no gradient clipping": {"agent.grad_clip": 0.0},
+    "constant learning rates": {
+        "agent.critic_lr": {"initial": 1e-3, "final": 1e-3},
+        "agent.actor_lr": {"initial": 1e-3, "final": 1e-3},
+    },
     "angle action": {"action": "angle"},
-    "paper observation [e, ė]": {"observation": "paper", "action": "angle"},
+    "no √e, e/step features": {"sqrt_error": False, "relative_error": False},
+    "paper observation [e, ė]": {
+        "observation": "paper",
+        "action": "angle",
+        "sqrt_error": False,
+        "relative_error": False,
+    },
     "utility eq (28)": {"utility": "eq28", "agent.utility_scale": 10.0},
-    "discount 0.95": {"agent.alpha": 0.95},
-    "discount 0.995": {"agent.alpha": 0.995},
+    "uniform step sizes": {"curriculum.log_uniform": False},
+    "discount 0.98 (25 s)": {"agent.alpha": 0.98},
+    "period 1 s": {"control_period_s": 1.0},
 }
 
 ABLATION_COLUMNS = ("variant", "seed", "episodes", "score", "worst", "good_share", "settled_share", "train_s")
@@ -494,7 +509,9 @@ def _ablation_one(item: tuple) -> dict[str, Any]:
     from .ship import ShipModel
     from .train import Curriculum, train_controller
 
-    table = variant_table("adhdp-rl", ABLATIONS[variant])
+    overrides = dict(ABLATIONS[variant])
+    log_uniform = overrides.pop("curriculum.log_uniform", True)
+    table = variant_table("adhdp-rl", overrides)
     table["name"] = "adhdp-rl-" + "".join(ch if ch.isalnum() else "-" for ch in variant).strip("-")
     path = Path(out) / f"{table['name']}-seed{seed}.npz"
     ctrl, hist = train_controller(
@@ -506,7 +523,7 @@ def _ablation_one(item: tuple) -> dict[str, Any]:
         seed=seed,
         out=path,
         resume=True,
-        curriculum=Curriculum(),
+        curriculum=Curriculum(log_uniform=log_uniform),
         dt=BENCH_DT_S,
         quiet=True,
         engine=engine,

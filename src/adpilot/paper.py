@@ -111,11 +111,27 @@ def default_cells(extra_controllers: tuple[str, ...] = ()) -> list[Cell]:
         for sc in MODE_SCENARIOS[mode]:
             for spec in ctrls:
                 cells.append(Cell(mode, sc, spec, spec, MODE_RUDDER[mode]))
+    for label, spec in trained_controllers():
+        for sc in MODE_SCENARIOS["realistic"]:
+            cells.append(Cell("realistic", sc, label, spec, MODE_RUDDER["realistic"]))
     for spec in extra_controllers:
         mode, label = extra_mode(spec)
         for sc in MODE_SCENARIOS[mode]:
             cells.append(Cell(mode, sc, label, spec, MODE_RUDDER[mode]))
     return cells
+
+
+def trained_controllers() -> tuple[tuple[str, str], ...]:
+    """(label, spec) of the packaged ADHDP trained from random weights, learning on and frozen.
+
+    Empty if the package was built without it (docs/learning.md says how it is made).
+    """
+    from .control.saved import packaged_controller_path
+
+    path = packaged_controller_path("adhdp-trained")
+    if path is None or not path.is_file():
+        return ()
+    return (("adhdp-trained", "adhdp-trained"), ("adhdp-trained-frozen", "frozen:adhdp-trained"))
 
 
 def extra_mode(spec: str) -> tuple[str, str]:

@@ -282,7 +282,8 @@ class ADHDPController(Controller):
         self._episode_state()
 
     def begin_episode(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102
-        self.agent.begin_episode(rng)
+        if self.cfg.learning:  # the frozen copy leaves its agent (buffer, pending returns) as it is
+            self.agent.begin_episode(rng)
         self._episode_state()
 
     def turn_effort(self, obs: Observation) -> float:

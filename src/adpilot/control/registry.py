@@ -278,7 +278,7 @@ ADHDP_PAPER = {
 #: markov observation with √e and e/step features, the rudder rate as action, the settling utility,
 #: replay with 5-step returns, twin critics and target networks with policy smoothing and a delayed
 #: actor (TD3's three parts), Adam, exploration decaying over ~70 training episodes, gradient
-#: clipping, a 1 s control period with α = 0.98 (a 50 s horizon); an odd (bias-free) actor.
+#: clipping, a 0.5 s control period with α = 0.99 (a 50 s horizon); an odd (bias-free) actor.
 ADHDP_RL = {
     "name": "adhdp-rl",
     "warm_start": "none",
@@ -293,7 +293,7 @@ ADHDP_RL = {
         "actor_hidden": [32, 32],
         "critic_bias": True,
         "actor_bias": False,
-        "alpha": 0.98,
+        "alpha": 0.99,
         "optimizer": "adam",
         "critic_lr": {"initial": 1e-3, "final": 2e-4, "time_constant": 30000.0},
         "actor_lr": {"initial": 1e-3, "final": 1e-4, "time_constant": 30000.0},
@@ -319,7 +319,7 @@ CONTROLLER_PRESETS.update(
         "adhdp-frozen": ("adhdp", {"name": "adhdp-frozen", "agent": _NO_LEARNING}, 0.5),
         "adhdp-cold": ("adhdp", {"name": "adhdp-cold", "warm_start": "none"}, 0.5),
         "adhdp-paper": ("adhdp", ADHDP_PAPER, 0.01),
-        "adhdp-rl": ("adhdp", ADHDP_RL, 1.0),
+        "adhdp-rl": ("adhdp", ADHDP_RL, 0.5),
         "rbf": ("rbf", {"name": "rbf"}, 0.1),
         "parallel": ("parallel", {"name": "parallel", "selection": "lesser", "actor": {"name": "adhdp"}}, 0.5),
         "parallel-paper": ("parallel", {"name": "parallel-paper", "selection": "lesser", "actor": ADHDP_PAPER}, 0.01),

@@ -28,7 +28,20 @@ from ..ship.particulars import ShipParticulars, particulars_from_mapping
 from .base import Controller
 from .registry import controller_from_mapping, register_spec_hook
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "load_controller", "save_controller"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "PACKAGED", "load_controller", "packaged_controller_path", "save_controller"]
+
+#: Trained controllers shipped with the package (``adpilot/control/presets/*.npz``), by name.
+PACKAGED = {"adhdp-trained": "adhdp-trained.npz"}
+
+
+def packaged_controller_path(name: str) -> Path | None:
+    """The file of a packaged trained controller, or None if ``name`` is not one."""
+    if name not in PACKAGED:
+        return None
+    from importlib import resources
+
+    return Path(str(resources.files("adpilot.control").joinpath("presets", PACKAGED[name])))
+
 
 FORMAT = "adpilot-controller"
 #: 2: the checksum covers every metadata field (ship, rudder, config, history), not only config + arrays.
@@ -251,8 +264,15 @@ def load_controller(
 
 
 def _hook(spec: str, ship: ShipModel, rudder: RudderLimits, period: float | None) -> Controller | None:
-    if spec.endswith(".npz"):
-        return load_controller(spec, control_period_s=period, ship=ship, rudder=rudder)
+    frozen = spec.startswith("frozen:")
+    name = spec[len("frozen:") :] if frozen else spec
+    packaged = packaged_controller_path(name)
+    if packaged is not None or name.endswith(".npz"):
+        ctrl = load_controller(packaged or name, control_period_s=period, ship=ship, rudder=rudder)
+        if frozen and hasattr(ctrl, "frozen_copy"):
+            ctrl = ctrl.frozen_copy()
+            ctrl.reset_on_simulate = False
+        return ctrl
     return None
 
 

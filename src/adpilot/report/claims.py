@@ -223,6 +223,24 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
             f"frozen {_f(iae_f, 3)} rad·s"
         )
         out.append(f"| Online, model-free learning makes ADHDP work (S1) | {ev} | {verdict} |")
+        if mode == "realistic" and T.get(mode, s1, 0, "adhdp-trained", "settling_time_s") is not None:
+            # 7. issue 10: trained from random weights over random episodes of the fleet, then deployed
+            ok_t, n_t = T.success(mode, s1, "adhdp-trained")
+            st = {
+                c: T.med(mode, s1, 0, c, "settling_time_s")
+                for c in ("adhdp-trained", "adhdp-trained-frozen", "pid-tuned", "adhdp")
+            }
+            faster = _faster(T, mode, s1, "adhdp-trained", "pid-tuned")
+            verdict_t = HOLDS if n_t and ok_t == n_t and faster else (PART if n_t and ok_t >= 0.9 * n_t else NO)
+            ev_t = (
+                "trained from random weights on random fleet episodes (adhdp-trained, docs/learning.md): "
+                f"{ok_t}/{n_t} runs settle, settling {_f(st['adhdp-trained'])} s "
+                f"(frozen copy {_f(st['adhdp-trained-frozen'])} s) vs pid-tuned {_f(st['pid-tuned'])} s "
+                f"and the warm-started adhdp {_f(st['adhdp'])} s"
+            )
+            out.append(
+                f"| ADHDP learns the turn from random weights, faster than pid-tuned (S1) | {ev_t} | {verdict_t} |"
+            )
         out.append("")
         if mode == "realistic":
             ratios = [(c, T.get(mode, s1, 0, c, "settling_ratio_to_bound")) for c in sorted({k[2] for k in T.runs})]

@@ -79,8 +79,19 @@ def _resolve_controller(value: Any) -> dict[str, Any]:
     if value in CONTROLLER_PRESETS:
         family, params, period = CONTROLLER_PRESETS[value]
         return {"type": family, "control_period_s": period, **copy.deepcopy(params)}
-    if value.endswith(".npz"):
-        return {"saved": value, "sha256": _sha256(value)}
+    frozen = value.startswith("frozen:")
+    name = value[len("frozen:") :] if frozen else value
+    from ..control.saved import packaged_controller_path
+
+    packaged = packaged_controller_path(name)
+    if packaged is not None or name.endswith(".npz"):
+        path = str(packaged) if packaged is not None else name
+        table: dict[str, Any] = {"saved": path, "sha256": _sha256(path)}
+        if frozen:
+            table["learning"] = False
+        return table
+    if frozen:
+        raise ConfigError("controller", value, "frozen: takes a saved controller (.npz) or adhdp-trained")
     from ..control.policy import policy_from_spec
 
     table = policy_from_spec(value)
@@ -189,7 +200,14 @@ def _template(controller_json: str, ship: ShipParticulars, rudder: RudderLimits)
     if "saved" in ctrl:
         from ..control.saved import load_controller
 
-        return load_controller(ctrl["saved"], ship=plant, rudder=rudder)
+        loaded = load_controller(ctrl["saved"], ship=plant, rudder=rudder)
+        if ctrl.get("learning", True) is False:
+            if not hasattr(loaded, "frozen_copy"):
+                raise ConfigError("controller.learning", False, f"{loaded.name} has no frozen copy")
+            frozen = loaded.frozen_copy()
+            frozen.reset_on_simulate = False
+            return frozen
+        return loaded
     from ..control.registry import controller_from_mapping
 
     return controller_from_mapping(ctrl, plant, rudder)
@@ -302,9 +320,13 @@ class RunSpec:
         if not isinstance(ctrl, dict):
             raise ConfigError("controller", short_repr(ctrl), "must be a table")
         if "saved" in ctrl:
-            extra = set(ctrl) - {"saved", "sha256"}
+            extra = set(ctrl) - {"saved", "sha256", "learning"}
             if extra:
-                raise ConfigError(f"controller.{sorted(extra)[0]}", "", "a saved controller takes only saved, sha256")
+                raise ConfigError(
+                    f"controller.{sorted(extra)[0]}", "", "a saved controller takes only saved, sha256, learning"
+                )
+            if "learning" in ctrl and not isinstance(ctrl["learning"], bool):
+                raise ConfigError("controller.learning", short_repr(ctrl["learning"]), "must be true or false")
             path = ctrl["saved"]
             if not isinstance(path, str):
                 raise ConfigError("controller.saved", short_repr(path), "must be the path of a saved .npz")
@@ -313,7 +335,7 @@ class RunSpec:
                 raise ConfigError(
                     "controller.saved", path, "the file has changed since this run was specified (sha256 differs)"
                 )
-            ctrl = {"saved": path, "sha256": digest}
+            ctrl = {"saved": path, "sha256": digest, **({"learning": False} if ctrl.get("learning") is False else {})}
         else:
             from ..control.registry import controller_from_mapping
 
