@@ -215,3 +215,20 @@ def test_packaged_names_resolve_only_for_known_names():
     assert packaged_controller_path("pid-tuned") is None
     p = packaged_controller_path("adhdp-trained")
     assert p is not None and p.name == "adhdp-trained.npz"
+
+
+def test_the_packaged_trained_controller_is_fleet_trained_adhdp_rl():
+    from adpilot.control.registry import ADHDP_RL
+    from adpilot.control.saved import packaged_controller_path
+
+    path = packaged_controller_path("adhdp-trained")
+    meta, arrays = read_meta(path)
+    assert meta["ship"] == {} and meta["family"] == "adhdp"
+    assert meta["config"]["agent"]["replay_size"] == ADHDP_RL["agent"]["replay_size"]
+    assert arrays["replay.g"].shape == (0,)  # shipped without its replay buffer
+    hist = meta["history"]
+    assert hist and all("ship" in h for h in hist)
+    # it runs on every fleet ship, learning on and frozen
+    for spec in ("adhdp-trained", "frozen:adhdp-trained"):
+        res = run(RunSpec.create(spec, scenario="turn-90", ship="unstable", rudder="fast", dt_s=0.1), "compiled")
+        assert np.all(np.isfinite(res.states))
