@@ -225,7 +225,7 @@ def test_the_packaged_trained_controller_is_fleet_trained_adhdp_rl():
     meta, arrays = read_meta(path)
     assert meta["ship"] == {} and meta["family"] == "adhdp"
     assert meta["config"]["agent"]["replay_size"] == ADHDP_RL["agent"]["replay_size"]
-    assert arrays["replay.g"].shape == (0,)  # shipped without its replay buffer
+    assert arrays["agent.replay.g"].shape == (0,)  # shipped without its replay buffer
     hist = meta["history"]
     assert hist and all("ship" in h for h in hist)
     # it runs on every fleet ship, learning on and frozen
