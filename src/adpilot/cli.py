@@ -347,6 +347,7 @@ def cmd_learning(args: argparse.Namespace) -> int:
             args.out,
             seeds=args.seeds,
             episodes=args.episodes,
+            eval_every=args.eval_every,
             variants=variants,
             workers=args.workers,
             quiet=args.quiet,

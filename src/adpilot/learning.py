@@ -473,15 +473,8 @@ ABLATIONS: dict[str, dict[str, Any]] = {
     },
     "angle action": {"action": "angle"},
     "no √e, e/step features": {"sqrt_error": False, "relative_error": False},
-    "paper observation [e, ė]": {
-        "observation": "paper",
-        "action": "angle",
-        "sqrt_error": False,
-        "relative_error": False,
-    },
     "utility eq (28)": {"utility": "eq28", "agent.utility_scale": 10.0},
     "uniform step sizes": {"curriculum.log_uniform": False},
-    "discount 0.98 (25 s)": {"agent.alpha": 0.98},
     "period 1 s": {"control_period_s": 1.0},
 }
 
@@ -504,7 +497,7 @@ def variant_table(base: str, overrides: dict[str, Any]) -> dict[str, Any]:
 
 
 def _ablation_one(item: tuple) -> dict[str, Any]:
-    variant, seed, episodes, out, bounds, engine = item
+    variant, seed, episodes, eval_every, out, bounds, engine = item
     from .actuator import RUDDER_PRESETS
     from .ship import ShipModel
     from .train import Curriculum, train_controller
@@ -514,6 +507,10 @@ def _ablation_one(item: tuple) -> dict[str, Any]:
     table = variant_table("adhdp-rl", overrides)
     table["name"] = "adhdp-rl-" + "".join(ch if ch.isalnum() else "-" for ch in variant).strip("-")
     path = Path(out) / f"{table['name']}-seed{seed}.npz"
+
+    def evaluate(ctrl):
+        return {"validation": score_controller(ctrl, VALIDATION_CELLS, bounds, engine=engine, frozen=True)["score"]}
+
     ctrl, hist = train_controller(
         table,
         None,
@@ -527,7 +524,13 @@ def _ablation_one(item: tuple) -> dict[str, Any]:
         dt=BENCH_DT_S,
         quiet=True,
         engine=engine,
+        evaluate=evaluate,
+        eval_every=eval_every,
     )
+    from .control.saved import load_controller
+    from .train import best_path
+
+    ctrl = load_controller(best_path(path))
     sc = score_controller(ctrl, CURVE_CELLS, bounds, engine=engine, frozen=True)
     return {
         "variant": variant,
@@ -543,12 +546,17 @@ def ablation(
     *,
     seeds: int = 2,
     episodes: int = 100,
+    eval_every: int = 20,
     variants: tuple[str, ...] | None = None,
     workers: int = 1,
     quiet: bool = False,
     engine: str = "compiled",
 ) -> list[dict[str, Any]]:
-    """Train every :data:`ABLATIONS` variant for ``seeds`` seeds; write ``ablation.csv`` and ``ablation.md``."""
+    """Train every :data:`ABLATIONS` variant for ``seeds`` seeds; write ``ablation.csv`` and ``ablation.md``.
+
+    Each training keeps its best checkpoint on the validation cells (scored every ``eval_every``
+    episodes), and that checkpoint's frozen policy is scored on :data:`CURVE_CELLS`.
+    """
     from .benchmark import _pool_map
 
     out = Path(out)
@@ -557,9 +565,9 @@ def ablation(
     for v in names:
         if v not in ABLATIONS:
             raise ConfigError("--variants", v, f"unknown ablation; allowed: {list(ABLATIONS)}")
-    bounds = bench_bounds(out, list(CURVE_CELLS), workers=workers, quiet=quiet)
+    bounds = bench_bounds(out, list(CURVE_CELLS) + list(VALIDATION_CELLS), workers=workers, quiet=quiet)
     _progress(f"ablation: {len(names)} variants × {seeds} seeds × {episodes} episodes", quiet)
-    items = [(v, s, episodes, str(out), bounds, engine) for v in names for s in range(seeds)]
+    items = [(v, s, episodes, eval_every, str(out), bounds, engine) for v in names for s in range(seeds)]
     rows = _pool_map(_ablation_one, items, workers)
     write_csv(out / "ablation.csv", ABLATION_COLUMNS, [[r[c] for c in ABLATION_COLUMNS] for r in rows])
     lines = [
