@@ -92,7 +92,11 @@ def test_every_paper_comparison_and_variant_is_present(quick):
 
 
 def test_report_has_a_verdict_per_claim_and_mode(quick):
+    from adpilot.paper import trained_controllers
+
     text = (quick / "report.md").read_text()
+    # realistic mode has one more claim when the package ships the ADHDP trained from random weights
+    expected = {"## Paper mode": 6, "## Realistic mode": 6 + bool(trained_controllers())}
     for mode in ("## Paper mode", "## Realistic mode"):
         section = text.split(mode)[1].split("## ")[0]
         claims = [
@@ -102,7 +106,7 @@ def test_report_has_a_verdict_per_claim_and_mode(quick):
             and "verdict" not in line
             and line.rstrip().endswith(("| holds |", "| holds in part |", "| does not hold |"))
         ]
-        assert len(claims) == 6, section
+        assert len(claims) == expected[mode], section
 
 
 def test_saved_controller_joins_the_reproduction(tmp_path):

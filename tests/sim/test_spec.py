@@ -19,6 +19,10 @@ from adpilot.sim import RunSpec, run
 @pytest.mark.parametrize("preset", sorted(CONTROLLER_PRESETS))
 @pytest.mark.parametrize("rudder", ["unlimited", "fast", "solas"])
 def test_to_dict_from_dict_round_trips_through_toml(preset, rudder, tmp_path):
+    if preset == "adhdp-rl" and rudder == "unlimited":  # its rudder-rate action needs a rate limit
+        with pytest.raises(ConfigError, match="rate limits"):
+            RunSpec.create(preset, scenario="narrow-river-long", rudder=rudder)
+        return
     spec = RunSpec.create(preset, scenario="narrow-river-long", rudder=rudder, seed=2**63 - 1)
     f = tmp_path / "c.toml"
     f.write_text(dumps_toml(spec.to_dict()))
