@@ -667,15 +667,7 @@ class ADHDPAgent:
         self.actor, e_a = actor_step(self.actor, self.critic, x, c.actor_objective, la, aopts)
         q_after = self.q(x, self.policy(x))
         self._q_prev = q_after
-        reason = ""
-        if not (math.isfinite(q_after) and abs(q_after) <= c.q_limit):
-            reason = (
-                f"|Q| = {abs(q_after):.3g} exceeds q_limit {c.q_limit:g}"
-                if math.isfinite(q_after)
-                else "Q is not finite"
-            )
-        elif not (_finite_and_bounded(self.critic, c.weight_limit) and _finite_and_bounded(self.actor, c.weight_limit)):
-            reason = f"a weight is non-finite or exceeds weight_limit {c.weight_limit:g}"
+        reason = self._divergence(q_after)
         if reason:
             self.critic, self.actor = old_c, old_a
             self.diverged = True
@@ -689,6 +681,20 @@ class ADHDPAgent:
                 "diverged": 1.0,
             }
         return {"q": q_after, "critic_error": e_c, "actor_error": e_a, "critic_lr": lc, "actor_lr": la, "diverged": 0.0}
+
+    def _divergence(self, q_after: float) -> str:
+        """Why the agent has diverged after an update ("" if it has not): Q or a weight out of bounds."""
+        c = self.cfg
+        if not (math.isfinite(q_after) and abs(q_after) <= c.q_limit):
+            return (
+                f"|Q| = {abs(q_after):.3g} exceeds q_limit {c.q_limit:g}"
+                if math.isfinite(q_after)
+                else "Q is not finite"
+            )
+        nets = [self.critic, self.actor, *([self.critic2] if self.critic2 else [])]
+        if not all(_finite_and_bounded(p, c.weight_limit) for p in nets):
+            return f"a weight is non-finite or exceeds weight_limit {c.weight_limit:g}"
+        return ""
 
     def _learn_replay(
         self,
@@ -754,15 +760,7 @@ class ADHDPAgent:
                 if delayed:
                     self.actor_target = polyak(self.actor_target, self.actor, c.target_tau)
         q_after = self.q(x, self.policy(x))
-        reason = ""
-        if not (math.isfinite(q_after) and abs(q_after) <= c.q_limit):
-            reason = (
-                f"|Q| = {abs(q_after):.3g} exceeds q_limit {c.q_limit:g}"
-                if math.isfinite(q_after)
-                else "Q is not finite"
-            )
-        elif not (_finite_and_bounded(self.critic, c.weight_limit) and _finite_and_bounded(self.actor, c.weight_limit)):
-            reason = f"a weight is non-finite or exceeds weight_limit {c.weight_limit:g}"
+        reason = self._divergence(q_after)
         if reason:
             for n, v in old[0].items():
                 setattr(self, n, v)
