@@ -232,3 +232,15 @@ def test_the_packaged_trained_controller_is_fleet_trained_adhdp_rl():
     for spec in ("adhdp-trained", "frozen:adhdp-trained"):
         res = run(RunSpec.create(spec, scenario="turn-90", ship="unstable", rudder="fast", dt_s=0.1), "compiled")
         assert np.all(np.isfinite(res.states))
+
+
+def test_sac_trains_on_the_same_episodes_and_is_scored_through_the_policy_wrapper(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from adpilot.learning import _train_sac
+
+    cells = [("paper", "stbd-10")]
+    rows = _train_sac((0, 1, 1, str(tmp_path), {"paper:10": 19.4}, cells, 0.5))
+    (row,) = rows
+    assert row["algo"] == "sac" and row["episode"] == 1 and row["env_steps"] == 600  # 2 legs × 150 s / 0.5 s
+    assert (tmp_path / "sac-seed0-600.zip").is_file()
+    assert row["score"] > 0 and 0.0 <= row["good_share"] <= 1.0
