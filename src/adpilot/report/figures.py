@@ -242,6 +242,10 @@ def plot_learning_curves(summary: Sequence[dict], path: str | Path) -> None:
         )
     ax.axhline(1.0, color="k", lw=0.8, ls=":", label="time-optimal bound")
     ax.set_yscale("log")
+    from matplotlib.ticker import FormatStrFormatter
+
+    ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+    ax.yaxis.set_minor_formatter(FormatStrFormatter("%g"))
     ax.set_xlabel("training episodes (300 s each)")
     ax.set_ylabel("score: geomean settling ÷ bound")
     ax.grid(True, which="both", alpha=0.3)
