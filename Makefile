@@ -40,7 +40,7 @@ benchmark-quick: $(VENV)/.core
 # learning from random weights (docs/learning.md): curves of ADHDP and SAC over 5 training seeds, the
 # ablation, the adaptation scenarios (needs the sb3 extra for SAC)
 learning: $(VENV)/.dev
-	$(BIN)/adpilot learning --out $(OUT)-learning --seeds 5 --episodes 150 --eval-every 15
+	$(BIN)/adpilot learning --out $(OUT)-learning --seeds 5 --episodes 120 --eval-every 15
 	$(BIN)/adpilot learning --out $(OUT)-learning/ablation --ablation --seeds 2 --episodes 80 --eval-every 20
 	$(BIN)/adpilot adapt --out $(OUT)-learning/adapt --controllers on=adhdp-trained,frozen=frozen:adhdp-trained,pid=pid-tuned,mpc=mpc-adaptive
 
