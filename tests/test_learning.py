@@ -244,3 +244,26 @@ def test_sac_trains_on_the_same_episodes_and_is_scored_through_the_policy_wrappe
     assert row["algo"] == "sac" and row["episode"] == 1 and row["env_steps"] == 600  # 2 legs × 150 s / 0.5 s
     assert (tmp_path / "sac-seed0-600.zip").is_file()
     assert row["score"] > 0 and 0.0 <= row["good_share"] <= 1.0
+
+
+def test_learning_curves_and_ablation_write_their_files(tmp_path, monkeypatch):
+    import csv
+
+    import adpilot.learning as L
+
+    def fake_bounds(out, cells, **kw):
+        return {f"{c.ship}:{s:g}": 30.0 for c in cells for s in c.steps_deg()}
+
+    monkeypatch.setattr(L, "bench_bounds", fake_bounds)
+    s = L.learning_curves(tmp_path / "c", seeds=1, episodes=2, eval_every=1, sac=False, quiet=True)
+    assert s["rows"] == 2
+    rows = list(csv.DictReader(open(tmp_path / "c" / "curves.csv")))
+    assert [int(r["episode"]) for r in rows] == [1, 2] and rows[1]["env_steps"] == "1200"
+    assert (tmp_path / "c" / "learning-curves.png").stat().st_size > 1000
+    assert (tmp_path / "c" / "curves-summary.csv").is_file()
+    assert (tmp_path / "c" / "adhdp-seed0-best.npz").is_file()
+    out = L.ablation(tmp_path / "a", seeds=1, episodes=1, eval_every=1, variants=("1-step targets",), quiet=True)
+    assert [r["variant"] for r in out] == ["1-step targets"]
+    assert "| 1-step targets |" in (tmp_path / "a" / "ablation.md").read_text()
+    with pytest.raises(ConfigError, match="--eval-every"):
+        L.learning_curves(tmp_path / "c", seeds=1, episodes=3, eval_every=2, sac=False, quiet=True)

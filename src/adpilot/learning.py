@@ -138,6 +138,39 @@ def score_controller(
 CURVE_COLUMNS = ("algo", "seed", "episode", "env_steps", "score", "worst", "good_share", "settled_share", "wall_s")
 
 
+def _train_on_curriculum(
+    controller: Any,
+    seed: int,
+    episodes: int,
+    path: Path,
+    evaluate,
+    eval_every: int,
+    engine: str,
+    log_uniform: bool = True,
+):
+    """:func:`~adpilot.train.train_controller` on the benchmark's rudder and dt, the fleet curriculum, resumable."""
+    from .actuator import RUDDER_PRESETS
+    from .ship import ShipModel
+    from .train import Curriculum, train_controller
+
+    return train_controller(
+        controller,
+        None,
+        ship=ShipModel(),
+        rudder=RUDDER_PRESETS[BENCH_RUDDER],
+        episodes=episodes,
+        seed=seed,
+        out=path,
+        resume=True,
+        curriculum=Curriculum(log_uniform=log_uniform),
+        dt=BENCH_DT_S,
+        evaluate=evaluate,
+        eval_every=eval_every,
+        quiet=True,
+        engine=engine,
+    )
+
+
 def _period(controller: Any) -> float:
     """The control period [s] of a controller spec."""
     return float(RunSpec.create(controller, rudder=BENCH_RUDDER).controller["control_period_s"])
@@ -145,9 +178,7 @@ def _period(controller: Any) -> float:
 
 def _train_adhdp(item: tuple) -> list[dict[str, Any]]:
     controller, seed, episodes, eval_every, out, bounds, cells, engine = item
-    from .actuator import RUDDER_PRESETS
-    from .ship import ShipModel
-    from .train import Curriculum, train_controller
+    from .train import Curriculum
 
     cells = [BenchCell(*c) for c in cells]
     t0 = time.monotonic()
@@ -157,21 +188,8 @@ def _train_adhdp(item: tuple) -> list[dict[str, Any]]:
         val = score_controller(ctrl, VALIDATION_CELLS, bounds, engine=engine, frozen=True)
         return {**{k: v for k, v in sc.items() if k != "cells"}, "validation": val["score"]}
 
-    _, hist = train_controller(
-        controller,
-        None,
-        ship=ShipModel(),
-        rudder=RUDDER_PRESETS[BENCH_RUDDER],
-        episodes=episodes,
-        seed=seed,
-        out=Path(out) / f"adhdp-seed{seed}.npz",
-        resume=True,
-        curriculum=Curriculum(),
-        dt=BENCH_DT_S,
-        evaluate=evaluate,
-        eval_every=eval_every,
-        quiet=True,
-        engine=engine,
+    _, hist = _train_on_curriculum(
+        controller, seed, episodes, Path(out) / f"adhdp-seed{seed}.npz", evaluate, eval_every, engine
     )
     steps_per_episode = round(Curriculum().legs * Curriculum().leg_s / _period(controller))
     rows = []
@@ -498,9 +516,6 @@ def variant_table(base: str, overrides: dict[str, Any]) -> dict[str, Any]:
 
 def _ablation_one(item: tuple) -> dict[str, Any]:
     variant, seed, episodes, eval_every, out, bounds, engine = item
-    from .actuator import RUDDER_PRESETS
-    from .ship import ShipModel
-    from .train import Curriculum, train_controller
 
     overrides = dict(ABLATIONS[variant])
     log_uniform = overrides.pop("curriculum.log_uniform", True)
@@ -511,22 +526,7 @@ def _ablation_one(item: tuple) -> dict[str, Any]:
     def evaluate(ctrl):
         return {"validation": score_controller(ctrl, VALIDATION_CELLS, bounds, engine=engine, frozen=True)["score"]}
 
-    ctrl, hist = train_controller(
-        table,
-        None,
-        ship=ShipModel(),
-        rudder=RUDDER_PRESETS[BENCH_RUDDER],
-        episodes=episodes,
-        seed=seed,
-        out=path,
-        resume=True,
-        curriculum=Curriculum(log_uniform=log_uniform),
-        dt=BENCH_DT_S,
-        quiet=True,
-        engine=engine,
-        evaluate=evaluate,
-        eval_every=eval_every,
-    )
+    ctrl, hist = _train_on_curriculum(table, seed, episodes, path, evaluate, eval_every, engine, log_uniform)
     from .control.saved import load_controller
     from .train import best_path
 
