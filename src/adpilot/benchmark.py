@@ -43,6 +43,7 @@ __all__ = [
     "MANOEUVRES",
     "BenchCell",
     "bench_bounds",
+    "bench_spec",
     "benchmark",
     "benchmark_plan",
     "cell_pid_tables",
@@ -127,9 +128,26 @@ class BenchCell:
             prev = target
         return out
 
+    def spec(self, controller: Any, seed: int = 0) -> RunSpec:
+        """The cell's run of ``controller`` with ``seed`` (:func:`bench_spec`)."""
+        return bench_spec(controller, self.scenario, self.ship, seed)
+
     def windows_s(self) -> list[float]:
         """Length of each leg [s]."""
         return [t1 - t0 for t0, t1, _ in self.scenario.legs]
+
+
+def bench_spec(controller: Any, scenario: Scenario, ship: str, seed: int = 0) -> RunSpec:
+    """A run under the benchmark's conditions: the ``fast`` rudder, the default noise, dt = 0.05 s."""
+    return RunSpec.create(
+        controller,
+        scenario=scenario,
+        ship=ship,
+        rudder=BENCH_RUDDER,
+        disturbance="default",
+        dt_s=BENCH_DT_S,
+        seed=seed,
+    )
 
 
 def default_cells(quick: bool = False) -> list[BenchCell]:
@@ -377,14 +395,7 @@ def benchmark_plan(
             table: Any = ctrl
             if ctrl == "pid-cell":
                 table = pid_tables[f"{cell.ship}:{_tune_step(cell):g}"]
-            spec = RunSpec.create(
-                table,
-                scenario=cell.scenario,
-                ship=cell.ship,
-                rudder=BENCH_RUDDER,
-                disturbance="default",
-                dt_s=BENCH_DT_S,
-            )
+            spec = cell.spec(table)
             params = {"controller": label, "ship": cell.ship, "manoeuvre": cell.manoeuvre}
             points.append(SweepPoint(len(points), params, spec))
     return SweepPlan("benchmark", tuple(range(seeds)), tuple(points), ("controller", "ship", "manoeuvre"), BAND)

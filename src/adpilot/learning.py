@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from .benchmark import BENCH_DT_S, BENCH_RUDDER, BenchCell, bench_bounds
+from .benchmark import BENCH_DT_S, BENCH_RUDDER, BenchCell, bench_bounds, bench_spec
 from .errors import ConfigError
 from .io import atomic_write_text, json_clean, write_csv
 from .metrics import leg_metrics
@@ -56,18 +56,6 @@ VALIDATION_CELLS = tuple(BenchCell(s, m) for s in FLEET for m in ("stbd-20", "po
 def _progress(msg: str, quiet: bool) -> None:
     if not quiet:
         print(msg, file=sys.stderr, flush=True)
-
-
-def _cell_spec(controller: Any, cell: BenchCell, seed: int) -> RunSpec:
-    return RunSpec.create(
-        controller,
-        scenario=cell.scenario,
-        ship=cell.ship,
-        rudder=BENCH_RUDDER,
-        disturbance="default",
-        dt_s=BENCH_DT_S,
-        seed=seed,
-    )
 
 
 def _status(res) -> str:
@@ -102,10 +90,10 @@ def score_controller(
         ms = []
         for seed in seeds:
             if live:
-                spec = _cell_spec(controller.config(), cell, seed)
+                spec = cell.spec(controller.config(), seed)
                 res = run(spec, engine, controller=copy.deepcopy(controller), reset=False)
             else:
-                res = run(_cell_spec(controller, cell, seed), engine)
+                res = run(cell.spec(controller, seed), engine)
             ms.append(_run_metrics({"status": _status(res), "legs": leg_metrics(res)}, bsum))
         ratios = sorted(m["ratio"] for m in ms)
         med = float(np.median(np.where(np.isinf(ratios), 1e300, ratios)))
@@ -406,16 +394,7 @@ def adaptation(
         bsum = 3 * bounds[f"{ship_after}:90"]
         for label, ctrl in controllers.items():
             for seed in range(seeds):
-                spec = RunSpec.create(
-                    ctrl,
-                    scenario=sc,
-                    ship="paper",
-                    rudder=BENCH_RUDDER,
-                    disturbance="default",
-                    dt_s=BENCH_DT_S,
-                    seed=seed,
-                )
-                res = run(spec, engine)
+                res = run(bench_spec(ctrl, sc, "paper", seed), engine)
                 legs = leg_metrics(res)[1:]
                 m = _run_metrics({"status": _status(res), "legs": legs}, bsum)
                 rows.append(
