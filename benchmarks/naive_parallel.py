@@ -21,8 +21,8 @@ def _sig(z):
 
 def naive_parallel_episode(ctrl, scenario, ship, rudder, dt, w):
     """Run ``ctrl`` (a ParallelController after reset) through ``scenario``; returns the states (n+1, 3)."""
-    from adpilot.actuator import actuator_step
-    from adpilot.integrate import zoh_discretise
+    from adpilot.plant.actuator import actuator_step
+    from adpilot.plant.integrate import zoh_discretise
 
     act = ctrl.actor
     agent = act.agent

@@ -154,7 +154,7 @@ def bench_batch(n_runs: int) -> None:
 
 
 def bench_reproduce(seeds: int) -> None:
-    from adpilot.reproduce import reproduce
+    from adpilot.experiments.reproduce import reproduce
 
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
@@ -239,7 +239,7 @@ def bench_dask(n_runs: int) -> None:
     except ImportError:
         print("  (dask not installed: sweep row skipped)", file=sys.stderr)
         return
-    from adpilot.sweep import plan_from_mapping, run_sweep
+    from adpilot.experiments.sweep import plan_from_mapping, run_sweep
 
     plan = plan_from_mapping(
         {"sweep": {"seeds": n_runs}, "base": {"controller": "parallel", "scenario": "narrow-river"}, "grid": {}}

@@ -5,12 +5,12 @@ Run: ``python examples/compare_controllers.py`` (after ``pip install -e .``).
 
 import math
 
-from adpilot.actuator import rudder_preset
-from adpilot.bound import min_time_settle_in_band
 from adpilot.control import make_controller
+from adpilot.experiments.bound import min_time_settle_in_band
 from adpilot.metrics import leg_metrics
-from adpilot.scenarios import SCENARIOS
-from adpilot.ship import ShipModel
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.ship import ShipModel
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 ship = ShipModel()  # the paper's Table 1 ship

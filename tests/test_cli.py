@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from adpilot.cli import main
-from adpilot.paper import PAPER_TABLE2
+from adpilot.experiments.paper import PAPER_TABLE2
 from adpilot.report.runs import TRACE_COLUMNS
 
 SIM_FAST = ["simulate", "--controller", "pid-fast", "--scenario", "turn-90", "--rudder", "fast"]
@@ -38,7 +38,7 @@ def test_ship_json_paper(capsys):
 
 
 def test_ship_json_other_ship(tmp_path, capsys):
-    from adpilot.ship import ShipParticulars, state_space_dimensional
+    from adpilot.plant.ship import ShipParticulars, state_space_dimensional
 
     p = tmp_path / "s.toml"
     p.write_text(

@@ -4,8 +4,8 @@ import runpy
 from pathlib import Path
 
 from adpilot.control import make_controller
-from adpilot.scenarios import load_scenario
-from adpilot.ship import load_particulars
+from adpilot.plant.ship import load_particulars
+from adpilot.sim.scenarios import load_scenario
 
 EX = Path(__file__).resolve().parents[1] / "examples"
 

@@ -20,11 +20,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from adpilot.actuator import rudder_preset
 from adpilot.cli import main
 from adpilot.control import make_controller
 from adpilot.control.saved import save_controller
-from adpilot.ship import PAPER_SHIP, ShipModel
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.ship import PAPER_SHIP, ShipModel
 
 GOOD_SHIP = {**PAPER_SHIP.to_dict(), "radius_of_gyration_m": 45.0}  # every field, the optional ones too
 BAD_NUMBERS = ["0.0", "-1.0", "nan", "inf", "-inf", "1e300", "5e-324", '"big"', "true", "[1.0, 2.0]", "{ a = 1 }"]

@@ -12,7 +12,7 @@ from adpilot.control.adhdp_heading import ADHDPHeadingConfig
 from adpilot.control.rbf_adaptive import RBFAdaptiveConfig
 from adpilot.errors import ConfigError
 
-MODULES = [m.name for m in pkgutil.walk_packages(adpilot.__path__, "adpilot.") if m.name != "adpilot.__main__"]
+MODULES = [m.name for m in pkgutil.walk_packages(adpilot.__path__, "adpilot.") if not m.name.endswith("__main__")]
 
 
 @pytest.mark.parametrize("modname", MODULES)

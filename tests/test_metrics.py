@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from adpilot.control import ControlContext, Controller
-from adpilot.disturbance import DISTURBANCE_PRESETS
 from adpilot.errors import ConfigError
 from adpilot.metrics import LEG_METRIC_NAMES, leg_metrics, step_info
-from adpilot.scenarios import Scenario
+from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+from adpilot.sim.scenarios import Scenario
 from adpilot.simulate import simulate
 
 PC_FIELDS = {
@@ -44,7 +44,7 @@ def test_python_control_convention_equals_control_step_info(zeta, gain):
 def test_python_control_convention_on_a_simulated_ship_response():
     control = pytest.importorskip("control")
     from adpilot.control import make_controller
-    from adpilot.scenarios import SCENARIOS
+    from adpilot.sim.scenarios import SCENARIOS
 
     r = simulate(make_controller("pid-paper"), SCENARIOS["turn-90"], seed=1)
     ref = control.step_info(r.heading, r.t)
@@ -130,7 +130,7 @@ def test_leg_metrics_unsettled_leg_is_nan_not_a_number_relative_to_the_end():
 
 def test_leg_metrics_errors_and_effort():
     from adpilot.control import make_controller
-    from adpilot.scenarios import SCENARIOS
+    from adpilot.sim.scenarios import SCENARIOS
 
     r = simulate(make_controller("pid-paper"), SCENARIOS["narrow-river"], seed=0)
     legs = leg_metrics(r)

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from adpilot.actuator import rudder_preset
 from adpilot.control import CONTROLLER_PRESETS, ControlContext, Controller, make_controller
-from adpilot.disturbance import DISTURBANCE_PRESETS
-from adpilot.scenarios import SCENARIOS
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 

@@ -53,12 +53,12 @@ def test_temporaries_of_killed_writers_are_removed(tmp_path):
 def test_damaged_stored_runs_are_recomputed_not_trusted(tmp_path, capsys):
     import sqlite3
 
-    from adpilot.paper import Cell
-    from adpilot.reproduce import load_results, reproduce
+    from adpilot.experiments.paper import Cell
+    from adpilot.experiments.reproduce import load_results, reproduce
 
     cells = [Cell("paper", "turn-90", "pid-paper", "pid-paper", "unlimited")]
     reproduce(tmp_path, seeds=3, cells=cells, quiet=True)
-    from adpilot.reproduce import paper_plan
+    from adpilot.experiments.reproduce import paper_plan
 
     plan = paper_plan(3, cells)
     first, _ = load_results(plan, tmp_path)
@@ -118,8 +118,8 @@ def test_killing_reproduce_leaves_no_orphaned_workers(tmp_path):
 
 
 def test_settle_bound_does_not_depend_on_the_tail_on_a_slow_ship():
-    from adpilot.bound import _problem, min_time_settle_in_band
-    from adpilot.ship import PAPER_SHIP, ShipModel
+    from adpilot.experiments.bound import _problem, min_time_settle_in_band
+    from adpilot.plant.ship import PAPER_SHIP, ShipModel
 
     ship = ShipModel(replace(PAPER_SHIP, speed_mps=4.5))
     args = (ship.A, ship.B, 0.0, math.pi / 2, math.radians(35.0), math.radians(7.0))

@@ -3,12 +3,12 @@ import math
 import numpy as np
 import pytest
 
-from adpilot.actuator import rudder_preset
 from adpilot.control import ControlContext, Controller, make_controller
-from adpilot.disturbance import DISTURBANCE_PRESETS
 from adpilot.errors import ConfigError
-from adpilot.scenarios import SCENARIOS, Scenario
-from adpilot.ship import ShipModel
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+from adpilot.plant.ship import ShipModel
+from adpilot.sim.scenarios import SCENARIOS, Scenario
 from adpilot.simulate import simulate
 
 

@@ -8,11 +8,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from adpilot.actuator import rudder_preset
 from adpilot.control import make_controller
 from adpilot.metrics import leg_metrics
-from adpilot.scenarios import SCENARIOS
-from adpilot.ship import PAPER_SHIP, ShipModel
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.ship import PAPER_SHIP, ShipModel
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 # x_G = 0: stable (C' = 6e-6); -6.04 m: marginal (C' ≈ 1e-8, |K| ≈ 500); -8 and -12 m: unstable (T1 < 0, K > 0)
@@ -76,7 +76,7 @@ def test_rbf_builds_on_an_unstable_hull():
 def test_tune_on_an_unstable_hull_turns_the_right_way_or_reports_infeasible():
     from adpilot.control.base import ControlContext
     from adpilot.control.pid import PIDController
-    from adpilot.tune import tune_pid
+    from adpilot.experiments.tune import tune_pid
 
     ship = ship_with(HULLS["unstable"])
     fast = rudder_preset("fast")

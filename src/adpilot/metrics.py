@@ -301,6 +301,10 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
     t_all, psi_all = result.t, result.heading
     out = []
     dt = float(t_all[1] - t_all[0]) if t_all.size > 1 else 1.0
+    events = tuple(getattr(result, "events", ()))
+    stopped = [e for e in events if e.endswith("run stopped")]
+    failed = [e for e in events if e.startswith("controller-failure")]
+    t_stop = float(t_all[-1]) if stopped else math.inf
     for i, (ts, te, sp) in enumerate(result.legs):
         i0 = round(ts / dt)
         i1 = min(round(te / dt), t_all.size - 1)
@@ -314,9 +318,16 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
         if i1 - i0 < 2:
             for k in LEG_METRIC_NAMES:
                 row[k] = _NAN
-            row["reasons"] = {"all": "leg not simulated (run stopped early)"}
+            why = f": {stopped[0]}" if stopped else ""
+            row["reasons"] = {"all": f"leg not simulated (run stopped early{why})"}
             out.append(row)
             continue
+        # a run that lost the heading, blew up or whose controller could not act says so first, so that
+        # no metric's own reason (e.g. "zero step" for a rudder held at midships) stands for it
+        if bool(stopped) and te > t_stop + 1e-9:
+            reasons["all"] = f"leg cut short: {stopped[0]}"
+        elif failed:
+            reasons["all"] = failed[0]
         t = t_all[i0 : i1 + 1]
         psi = psi_all[i0 : i1 + 1]
         y0 = float(psi[0])
@@ -346,7 +357,10 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
         row["delay_time_s"] = info.delay_time
         row["rise_time_s"] = info.rise_time
         row["peak_time_s"] = info.peak_time
-        row["settling_time_s"] = info.settling_time if settled_at_end else _NAN
+        cut = bool(stopped) and te > t_stop + 1e-9
+        row["settling_time_s"] = info.settling_time if settled_at_end and not cut else _NAN
+        if cut:
+            reasons["settling_time_s"] = reasons["all"]
         for k, v in info.reasons.items():
             reasons.setdefault(f"{k}_s" if k.endswith("time") else k, v)
         row["pc_rise_time_s"] = pc.rise_time

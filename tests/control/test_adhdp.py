@@ -17,7 +17,7 @@ from adpilot.control.adhdp import (
 from adpilot.control.networks import mlp_init
 from adpilot.errors import ConfigError
 from adpilot.metrics import leg_metrics
-from adpilot.scenarios import SCENARIOS
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 

@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-from adpilot.actuator import RUDDER_PRESETS
 from adpilot.control.adhdp import (
     ADHDPAgent,
     ADHDPConfig,
@@ -22,9 +21,10 @@ from adpilot.control.networks import mlp_forward, mlp_init
 from adpilot.control.registry import make_controller
 from adpilot.control.saved import load_controller, read_meta
 from adpilot.errors import ConfigError
-from adpilot.ship import ShipModel
-from adpilot.ship.fleet import FLEET
-from adpilot.train import Curriculum, train_controller
+from adpilot.experiments.train import Curriculum, train_controller
+from adpilot.plant.actuator import RUDDER_PRESETS
+from adpilot.plant.ship import ShipModel
+from adpilot.plant.ship.fleet import FLEET
 
 FAST = RUDDER_PRESETS["fast"]
 
@@ -336,7 +336,7 @@ def test_log_uniform_curriculum_draws_as_many_small_steps_as_large_ones():
 
 
 def test_the_best_validation_checkpoint_is_kept(tmp_path):
-    from adpilot.train import best_path
+    from adpilot.experiments.train import best_path
 
     scores = iter([3.0, 2.0, 2.5])
 

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from adpilot.actuator import rudder_preset
 from adpilot.control import CONTROLLER_PRESETS, ControlContext, Controller, make_controller
 from adpilot.control.check import check_controller
 from adpilot.errors import ConfigError
+from adpilot.plant.actuator import rudder_preset
 
 # literal ADHDP from random weights picks its turn direction by chance (paper-reading §4)
 NO_SIGN = {"adhdp-paper", "adhdp-cold", "parallel-paper", "adhdp-rl"}

@@ -9,8 +9,8 @@ from scipy.integrate import solve_ivp
 from adpilot.control.mpc import MPCConfig, default_blocks, foh_model, model_from_theta, rls_update, theta_from_model
 from adpilot.errors import ConfigError
 from adpilot.metrics import leg_metrics
-from adpilot.ship import ShipModel
-from adpilot.ship.fleet import FLEET
+from adpilot.plant.ship import ShipModel
+from adpilot.plant.ship.fleet import FLEET
 from adpilot.sim import RunSpec, run
 
 T90 = {"name": "t90", "duration_s": 200.0, "setpoint": [{"t_s": 0.0, "heading_deg": 90.0}]}

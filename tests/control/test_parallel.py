@@ -5,7 +5,7 @@ from adpilot.control import make_controller
 from adpilot.control.base import Observation
 from adpilot.control.parallel import SELECTION_RULES, select_rudder
 from adpilot.errors import ConfigError
-from adpilot.scenarios import SCENARIOS
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 

@@ -3,15 +3,15 @@ import math
 import numpy as np
 import pytest
 
-from adpilot.actuator import rudder_preset
 from adpilot.control import ControlContext, PIDConfig, PIDController, make_controller, pid_step
 from adpilot.control.base import Observation
-from adpilot.disturbance import DISTURBANCE_PRESETS
 from adpilot.errors import ConfigError
+from adpilot.experiments.paper import PAPER_TABLE2
 from adpilot.metrics import leg_metrics
-from adpilot.paper import PAPER_TABLE2
-from adpilot.scenarios import SCENARIOS
-from adpilot.ship import ShipModel, ShipParticulars
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+from adpilot.plant.ship import ShipModel, ShipParticulars
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 

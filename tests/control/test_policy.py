@@ -127,7 +127,7 @@ def test_a_damaged_sb3_file_is_a_clear_error(tmp_path):
 def test_a_callable_policy_runs_through_reproduce(tmp_path):
     import csv
 
-    from adpilot.reproduce import reproduce
+    from adpilot.experiments.reproduce import reproduce
 
     reproduce(tmp_path, quick=True, quiet=True, workers=1, extra_controllers=("callable:tests.helpers.policies:pd",))
     with (tmp_path / "table2.csv").open() as f:

@@ -3,7 +3,6 @@ import math
 import numpy as np
 import pytest
 
-from adpilot.actuator import rudder_preset
 from adpilot.control import ControlContext, make_controller
 from adpilot.control.networks import rbf_features, rbf_grid_centres
 from adpilot.control.rbf_adaptive import (
@@ -16,8 +15,9 @@ from adpilot.control.rbf_adaptive import (
     rbf_input_features,
 )
 from adpilot.errors import ConfigError
-from adpilot.scenarios import SCENARIOS
-from adpilot.ship import ShipModel
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.ship import ShipModel
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 

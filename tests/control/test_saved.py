@@ -3,13 +3,13 @@ import json
 import numpy as np
 import pytest
 
-from adpilot.actuator import rudder_preset
 from adpilot.cli import main
 from adpilot.control import make_controller
 from adpilot.control.saved import load_controller, save_controller
 from adpilot.errors import ConfigError
-from adpilot.scenarios import SCENARIOS
-from adpilot.ship import ShipModel
+from adpilot.plant.actuator import rudder_preset
+from adpilot.plant.ship import ShipModel
+from adpilot.sim.scenarios import SCENARIOS
 from adpilot.simulate import simulate
 
 

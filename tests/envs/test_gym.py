@@ -26,10 +26,10 @@ def test_sb3_check_env():
 
 def test_env_matches_the_simulator():
     # a constant action in the env gives the same heading as simulate() with the same rudder and no noise
-    from adpilot.actuator import rudder_preset
     from adpilot.control import ControlContext, Controller
-    from adpilot.disturbance import DISTURBANCE_PRESETS
-    from adpilot.scenarios import SCENARIOS
+    from adpilot.plant.actuator import rudder_preset
+    from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+    from adpilot.sim.scenarios import SCENARIOS
     from adpilot.simulate import simulate
 
     class Const(Controller):

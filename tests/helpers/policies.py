@@ -20,3 +20,13 @@ def not_a_number(obs):
 
 
 VALUE = 3
+
+
+def nan_near_target(obs):
+    """Steers like :func:`pd` until the error is below 10°, then returns NaN (a policy that fails mid-run)."""
+    return float("nan") if abs(obs[0]) < 10.0 / 180.0 else pd(obs)
+
+
+def hard_over(obs):
+    """Full rudder whatever the heading: the ship turns in circles for ever."""
+    return 1.0

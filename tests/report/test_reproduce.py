@@ -4,7 +4,7 @@ import json
 import pytest
 
 from adpilot.cli import main
-from adpilot.paper import PAPER_TABLE2
+from adpilot.experiments.paper import PAPER_TABLE2
 from adpilot.report.reproduce import TABLE_COLUMNS
 
 
@@ -92,7 +92,7 @@ def test_every_paper_comparison_and_variant_is_present(quick):
 
 
 def test_report_has_a_verdict_per_claim_and_mode(quick):
-    from adpilot.paper import trained_controllers
+    from adpilot.experiments.paper import trained_controllers
 
     text = (quick / "report.md").read_text()
     # realistic mode has one more claim when the package ships the ADHDP trained from random weights
@@ -110,12 +110,12 @@ def test_report_has_a_verdict_per_claim_and_mode(quick):
 
 
 def test_saved_controller_joins_the_reproduction(tmp_path):
-    from adpilot.actuator import rudder_preset
     from adpilot.control import make_controller
     from adpilot.control.saved import save_controller
-    from adpilot.paper import Cell as Job
-    from adpilot.reproduce import reproduce
-    from adpilot.ship import ShipModel
+    from adpilot.experiments.paper import Cell as Job
+    from adpilot.experiments.reproduce import reproduce
+    from adpilot.plant.actuator import rudder_preset
+    from adpilot.plant.ship import ShipModel
 
     f = tmp_path / "mine.npz"
     import numpy as np
@@ -142,7 +142,7 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
 def test_extra_controllers_from_files_and_bad_ones(tmp_path, capsys):
     p = tmp_path / "my pid.toml"
     p.write_text('[controller]\ntype = "pid"\nname = "mine"\nkp = 2.0\nkd = 40.0\ncontrol_period_s = 0.05\n')
-    from adpilot.paper import default_cells
+    from adpilot.experiments.paper import default_cells
 
     jobs = [j for j in default_cells((str(p),)) if "preset" in j.label]
     assert {j.scenario for j in jobs} == {"turn-90-long", "narrow-river-long"}

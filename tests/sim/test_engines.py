@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from adpilot.control.registry import CONTROLLER_PRESETS
-from adpilot.scenarios import SCENARIOS
 from adpilot.sim import RunSpec, compiled_available, run, run_batch
+from adpilot.sim.scenarios import SCENARIOS
 
 pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 

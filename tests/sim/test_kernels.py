@@ -109,7 +109,7 @@ def test_selection_rules_compiled_are_the_python_ones(ua, ur, e, sign):
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-1, 1), st.floats(-2, 2), st.sampled_from([0.0, 0.5, 3.0]))
 def test_actuator_step_compiled_is_the_python_function(prev, cmd, tau):
-    from adpilot.actuator import actuator_step
+    from adpilot.plant.actuator import actuator_step
 
     args = (prev, cmd, 0.01, math.radians(35), math.radians(7), tau)
     assert C._actuator_step(*args) == actuator_step(*args)

@@ -12,8 +12,8 @@ from adpilot.cli import main
 from adpilot.control.registry import CONTROLLER_PRESETS
 from adpilot.errors import ConfigError
 from adpilot.io import dumps_toml, load_toml
-from adpilot.scenarios import SCENARIOS
 from adpilot.sim import RunSpec, run
+from adpilot.sim.scenarios import SCENARIOS
 
 
 @pytest.mark.parametrize("preset", sorted(CONTROLLER_PRESETS))
@@ -149,8 +149,8 @@ def test_without_numba_the_reference_engine_runs_with_a_one_line_notice(tmp_path
 
 
 def test_the_simulator_refuses_a_controller_built_for_another_rudder():
-    from adpilot.actuator import rudder_preset
     from adpilot.control import make_controller
+    from adpilot.plant.actuator import rudder_preset
     from adpilot.simulate import simulate
 
     ctrl = make_controller("pid-fast", rudder=rudder_preset("unlimited"))

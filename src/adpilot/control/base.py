@@ -103,9 +103,20 @@ class Controller:
     """Base class: ``reset(rng)``, ``act(obs)``, ``learn(...)``, ``state_dict()``."""
 
     name: str = "controller"
+    #: Why the last ``act`` could not produce a valid command (a failed QP, ...), else None. The
+    #: engines read it after every ``act`` (:meth:`take_failure`), apply the safe action (rudder to
+    #: midships) instead of the command and record a ``controller-failure`` event.
+    failure: str | None = None
 
     def __init__(self, context: ControlContext) -> None:
         self.context = context
+
+    def take_failure(self) -> str | None:
+        """The failure of the last ``act`` (None if it produced a valid command), and clear it."""
+        f = self.failure
+        if f is not None:
+            self.failure = None
+        return f
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
         """Re-initialise (weights too); ``rng`` drives any random initialisation and exploration.

@@ -20,6 +20,10 @@ Prediction models (``model``):
     The run's own linear ship (eqs 24–26), state [v, r, ψ̃, δ], discretised exactly.
 ``"nominal"``
     The paper's ship (Table 1), whatever ship the run has: the case of an unknown ship.
+``"nominal-scaled"``
+    The paper's hull scaled to the run ship's length and speed (geometrically similar, so the same
+    nondimensional model in that ship's own time): an unknown ship of known size and speed. What
+    ``"nominal"`` becomes in a run with ``time_scale = "ship"``.
 
 ``adaptive = true`` identifies the sampled 3-state model online: the rows of
 
@@ -61,7 +65,7 @@ __all__ = [
     "theta_from_model",
 ]
 
-_MODELS = ("known", "nominal")
+_MODELS = ("known", "nominal", "nominal-scaled")
 
 
 def default_blocks(n_periods: int) -> tuple[int, ...]:
@@ -98,8 +102,9 @@ class MPCConfig:
         w_Δ on Δ² (the rudder change per period) [1/rad²].
     blocks : tuple of int
         Move-block lengths in periods; empty: :func:`default_blocks` for the horizon.
-    model : {"known", "nominal"}
-        The prediction model: the run's ship, or the paper's ship whatever the run's ship.
+    model : {"known", "nominal", "nominal-scaled"}
+        The prediction model: the run's ship, the paper's ship whatever the run's ship, or the paper's
+        hull scaled to the run ship's length and speed.
     adaptive : bool
         Identify an ARX(2, 3) yaw model online by RLS (starting from ``model``).
     forgetting : float
@@ -300,8 +305,10 @@ class _QP:
         """New prediction model."""
         self._build(F, G)
 
-    def solve(self, z0: np.ndarray, delta0: float, side: float, limit: float, inside: bool) -> float:
-        """The first move Δ_0 [rad] for state z0, the rudder's present angle δ_0 and the heading limits.
+    def solve(self, z0: np.ndarray, delta0: float, side: float, limit: float, inside: bool) -> tuple[float, str]:
+        """(The first move Δ_0 [rad], the solver's status) for state z0, the rudder's angle δ_0 and the limits.
+
+        On a failed solve (status ``numerical-failure`` or a non-finite solution) the move is NaN.
 
         ``side`` = +1 if the heading error ψ̃ = ψ − ψ_ref must stay ≤ ``limit`` (approach from
         below), −1 if it must stay ≥ −``limit``; 0 for no limit. ``inside``: the heading has come
@@ -326,8 +333,8 @@ class _QP:
         kappa = 1.0 / max(float(np.max(np.abs(q[:nb]))), 1e-12)
         x, status, _ = solve_qp(self.P * kappa, q * kappa, self.G, h, lb, ub, -rate, rate, tol=1e-12)
         if status == "numerical-failure" or not np.all(np.isfinite(x)):
-            return 0.0  # hold the present angle
-        return float(np.clip(x[0] / self.blocks[0], -self.du, self.du))
+            return math.nan, status if status != "solved" else "non-finite solution"
+        return float(np.clip(x[0] / self.blocks[0], -self.du, self.du)), status
 
 
 class MPCController(Controller):
@@ -366,6 +373,9 @@ class MPCController(Controller):
         self.begin_episode()
 
     def begin_episode(self, rng=None) -> None:  # noqa: D102
+        self.failure = None
+        #: solver statuses of this episode's QPs (``max-iterations`` still applies the last iterate)
+        self.qp_status_counts: dict[str, int] = {}
         self._delta = 0.0  # rudder angle now (measured at each learn, else the last command)
         self._since_update = 0
         self._ref: float | None = None
@@ -418,7 +428,11 @@ class MPCController(Controller):
             self._inside = False
         if self._side and abs(obs.error) <= self._limit:
             self._inside = True
-        move = qp.solve(z0, self._delta, self._side, self._limit, self._inside)
+        move, status = qp.solve(z0, self._delta, self._side, self._limit, self._inside)
+        self.qp_status_counts[status] = self.qp_status_counts.get(status, 0) + 1
+        if not math.isfinite(move):
+            self.failure = f"MPC QP failed ({status})"
+            return 0.0  # the engines apply the safe action (midships) for a failed act
         return self._delta + move
 
     def config(self) -> dict:  # noqa: D102

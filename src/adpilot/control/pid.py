@@ -134,17 +134,31 @@ class PIDController(Controller):
     def begin_episode(self, rng=None) -> None:  # noqa: D102
         self._integral = 0.0
         self._filt = 0.0
+        self._leg_ref = math.nan  # the set-point the gains were last scheduled for (subclasses)
+
+    def gains(self) -> tuple[float, float]:
+        """The (kp, kd) in force (a subclass may schedule them)."""
+        return getattr(self, "_kp", self.cfg.kp), getattr(self, "_kd", self.cfg.kd)
+
+    def set_gains(self, kp: float, kd: float) -> None:
+        """Put (kp, kd) in force (what the compiled engine leaves a scheduled PID with)."""
+        self._kp, self._kd = kp, kd
+
+    def schedule(self) -> tuple[float, ...] | None:
+        """The gain schedule's parameters for the compiled engine (None: fixed gains)."""
+        return None
 
     def act(self, obs: Observation) -> float:  # noqa: D102
         c = self.cfg
+        kp, kd = self.gains()
         u, self._integral, self._filt = pid_step(
             obs.error,
             obs.error_rate,
             self._integral,
             self._filt,
-            c.kp,
+            kp,
             c.ki,
-            c.kd,
+            kd,
             c.filter_coefficient,
             self.context.control_period_s,
             c.derivative_on == "error",

@@ -31,6 +31,9 @@ Presets
     The adaptive RBF controller alone (eqs 17–23), control period 0.1 s.
 ``parallel`` / ``parallel-paper``
     Fig. 4 with the "lesser" selection rule, around ``adhdp`` / ``adhdp-paper``.
+``pid-nomoto``
+    A PID whose gains are computed from the run ship's first-order Nomoto model by pole placement
+    (Fossen 2011), bandwidth from the hull and the rudder (:mod:`adpilot.control.pid_nomoto`).
 ``pid-fast``
     kp = 2.0, ki = 0, kd = 40.0 (D on the measured yaw rate, no kick), conditional anti-windup,
     control period 0.05 s: hand-set by a coarse grid on ``turn-90-long`` with the ``fast``
@@ -46,9 +49,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from ..actuator import RudderLimits
 from ..errors import ConfigError, check_in_range
-from ..ship.model import ShipModel
+from ..plant.actuator import RudderLimits
+from ..plant.ship.model import ShipModel
 from .base import ControlContext, Controller
 from .pid import PIDConfig, PIDController
 
@@ -140,7 +143,11 @@ def load_controller_preset(path: str | Path) -> dict[str, Any]:
     from ..io import load_toml
 
     data = load_toml(path, "controller", ("controller",))
-    return data["controller"]
+    table = data["controller"]
+    if not isinstance(table, dict):
+        kind = "an array of tables" if isinstance(table, list) else type(table).__name__
+        raise ConfigError("controller", f"{path}: {kind}", "[controller] must be one table (type = ..., its options)")
+    return table
 
 
 def make_controller(
@@ -163,7 +170,7 @@ def make_controller(
     control_period_s : float, optional
         Overrides the preset's control period.
     """
-    from ..actuator import RUDDER_PRESETS
+    from ..plant.actuator import RUDDER_PRESETS
 
     ship = ship if ship is not None else ShipModel()
     rudder = rudder if rudder is not None else RUDDER_PRESETS["unlimited"]
@@ -236,8 +243,23 @@ def _build_mpc(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> 
     from .mpc import MPCConfig, MPCController
 
     cfg = config_from_mapping(MPCConfig, params, "controller")
-    model = ship if cfg.model == "known" else ShipModel()
+    if cfg.model == "known":
+        model = ship
+    elif cfg.model == "nominal-scaled":
+        from ..plant.ship.particulars import scaled_paper_ship
+
+        p = ship.particulars
+        model = ShipModel(scaled_paper_ship(p.length_m, p.speed_mps))
+    else:
+        model = ShipModel()
     return MPCController(cfg, ctx, model.A, model.B)
+
+
+def _build_pid_nomoto(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    from ..config import config_from_mapping
+    from .pid_nomoto import NomotoPIDConfig, NomotoPIDController
+
+    return NomotoPIDController(config_from_mapping(NomotoPIDConfig, params, "controller"), ctx, ship)
 
 
 def _build_policy(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
@@ -255,6 +277,7 @@ def _policy_hook(spec: str, ship: ShipModel, rudder: RudderLimits, period: float
 
 register_family("adhdp", _build_adhdp)
 register_family("mpc", _build_mpc)
+register_family("pid-nomoto", _build_pid_nomoto)
 register_family("policy", _build_policy)
 register_spec_hook(_policy_hook)
 register_family("rbf", _build_rbf)
@@ -325,6 +348,8 @@ CONTROLLER_PRESETS.update(
         "parallel-paper": ("parallel", {"name": "parallel-paper", "selection": "lesser", "actor": ADHDP_PAPER}, 0.01),
         # model-predictive baselines (optional extra `mpc`): the run's own model; the paper ship's model
         # whatever the ship; that nominal model identified online
+        # a PID designed at run time from the ship's own Nomoto model (control/pid_nomoto.py)
+        "pid-nomoto": ("pid-nomoto", {"name": "pid-nomoto"}, 0.05),
         "mpc": ("mpc", {"name": "mpc", "model": "known"}, 0.5),
         "mpc-nominal": ("mpc", {"name": "mpc-nominal", "model": "nominal"}, 0.5),
         "mpc-adaptive": ("mpc", {"name": "mpc-adaptive", "model": "nominal", "adaptive": True}, 0.5),

@@ -20,11 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from ..actuator import RudderLimits
 from ..errors import ConfigError
 from ..io import atomic_write_bytes, json_clean
-from ..ship.model import ShipModel
-from ..ship.particulars import ShipParticulars, particulars_from_mapping
+from ..plant.actuator import RudderLimits
+from ..plant.ship.model import ShipModel
+from ..plant.ship.particulars import ShipParticulars, particulars_from_mapping
 from .base import Controller
 from .registry import controller_from_mapping, register_spec_hook
 

@@ -15,7 +15,7 @@
 - Episodes: the scenario's duration (``truncated``); ``terminated`` is never set. With
   ``random_setpoints`` each episode starts at a random heading (±180°) and gets ``legs`` random course
   changes of ``step_range_deg`` (both directions), one per ``duration_s / legs``; with
-  ``random_ships`` the ship is drawn from :data:`adpilot.ship.fleet.FLEET` (or ``ships``) per episode.
+  ``random_ships`` the ship is drawn from :data:`adpilot.plant.ship.fleet.ORIGINAL_FLEET` (or ``ships``) per episode.
   Both are drawn from the env's ``np_random``.
 - Noise: ``reset(seed=s)`` draws the episode's noise exactly as ``simulate(..., seed=s)`` does (the
   first generator of ``SeedSequence(s)``), so an agent and a controller can be compared on the same
@@ -36,16 +36,16 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..actuator import rudder_preset
 from ..control.base import rudder_scale, utility_eq28
 from ..control.observation import ObservationSpec, observation_vector
-from ..disturbance import disturbance_preset
 from ..errors import ConfigError
-from ..scenarios import Scenario, get_scenario, random_scenario
-from ..ship import ShipModel, load_particulars
-from ..ship.fleet import FLEET, fleet_ship
+from ..plant.actuator import rudder_preset
+from ..plant.disturbance import disturbance_preset
+from ..plant.ship import ShipModel, load_particulars
+from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, fleet_ship
 from ..sim.episode import Episode, build_result
 from ..sim.plant import MAX_SEED, check_run_size, spawn_generators
+from ..sim.scenarios import Scenario, get_scenario, random_scenario
 
 __all__ = ["REWARDS", "HeadingControlEnv"]
 
@@ -88,7 +88,7 @@ class HeadingControlEnv(gym.Env):
     random_ships : bool
         Draw the ship from ``ships`` per episode.
     ships : tuple of str, optional
-        Fleet names to draw from (default: all of :data:`FLEET`).
+        Fleet names to draw from (default: the nine of :data:`ORIGINAL_FLEET`).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
@@ -134,7 +134,7 @@ class HeadingControlEnv(gym.Env):
             raise ConfigError("step_range_deg", list(step_range_deg), "must satisfy 0 < LOW <= HIGH <= 360")
         self.legs, self.step_range_deg, self.duration_s = legs, (lo, hi), float(duration_s)
         self.random_ships = bool(random_ships)
-        self.ships = tuple(ships) if ships else tuple(FLEET)
+        self.ships = tuple(ships) if ships else ORIGINAL_FLEET
         for s in self.ships:
             fleet_ship(s)
         self.scenario = (

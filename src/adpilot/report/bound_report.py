@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..bound import BoundResult
+from ..experiments.bound import BoundResult
 from ..io import write_csv, write_json
 from .figures import _STYLE, save_figure
 

@@ -4,7 +4,11 @@ Verdict rules (stated in the report itself):
 
 - *0 % overshoot*: holds if p90 ≤ 0.5 %, holds in part if the median ≤ 2 %, else does not hold;
 - comparisons of medians (settling, delay, overshoot) hold when the inequality holds and at least
-  90 % of seeds gave a value; "in part" when only some of the compared variants agree;
+  90 % of seeds gave a value; "in part" when only some of the compared variants agree. A claim with
+  two halves ("faster but overshoots more") holds for a variant only if both do; a claim whose
+  comparison is false for every variant does not hold, whatever else is true of it;
+- *learns from random weights, faster than pid-tuned*: holds if every run settles and the median is
+  faster; in part if ≥ 90 % settle and it is faster; else does not hold;
 - *online model-free learning*: holds if ADHDP from random weights (``adhdp-cold``) succeeds in
   ≥ 90 % of seeds; in part if the warm-started ADHDP succeeds and learning improves on its warm
   start (``adhdp-frozen``); else does not hold.
@@ -199,7 +203,7 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
                 continue
             for pid in pids:
                 more = T.med(mode, s1, 0, c, "overshoot_pct") > T.med(mode, s1, 0, pid, "overshoot_pct")
-                ok += [_faster(T, mode, s1, c, pid), more]
+                ok.append(_faster(T, mode, s1, c, pid) and more)  # both halves of the claim, per variant
             ev.append(
                 f"{c}: settling {T.cell(mode, s1, 0, c, 'settling_time_s')} s, overshoot "
                 f"{T.cell(mode, s1, 0, c, 'overshoot_pct')} %"
@@ -231,7 +235,9 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
                 for c in ("adhdp-trained", "adhdp-trained-frozen", "pid-tuned", "adhdp")
             }
             faster = _faster(T, mode, s1, "adhdp-trained", "pid-tuned")
-            verdict_t = HOLDS if n_t and ok_t == n_t and faster else (PART if n_t and ok_t >= 0.9 * n_t else NO)
+            # a comparison: if it is not faster than pid-tuned it does not hold, however often it settles
+            settles = ok_t == n_t if n_t else False
+            verdict_t = HOLDS if settles and faster else (PART if n_t and ok_t >= 0.9 * n_t and faster else NO)
             ev_t = (
                 "trained from random weights on random fleet episodes (adhdp-trained, docs/learning.md): "
                 f"{ok_t}/{n_t} runs settle, settling {_f(st['adhdp-trained'])} s "

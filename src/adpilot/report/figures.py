@@ -229,7 +229,7 @@ def plot_learning_curves(summary: Sequence[dict], path: str | Path) -> None:
     """Leaderboard score against training episodes: median and p10–p90 band per algorithm (log y).
 
     ``summary`` rows carry ``algo``, ``episode``, ``score_median``, ``score_p10``, ``score_p90`` and
-    ``seeds`` (from :func:`adpilot.learning.curve_summary`); nothing is computed here.
+    ``seeds`` (from :func:`adpilot.experiments.learning.curve_summary`); nothing is computed here.
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for algo in dict.fromkeys(r["algo"] for r in summary):

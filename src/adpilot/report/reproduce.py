@@ -1,6 +1,6 @@
 """Tables and figure data of the reproduction, as functions of stored results.
 
-Nothing here simulates: :func:`adpilot.reproduce.reproduce` runs the paper's experiments into a
+Nothing here simulates: :func:`adpilot.experiments.reproduce.reproduce` runs the paper's experiments into a
 store and passes the stored runs (per (mode, scenario, controller): a list over seeds of dicts with
 ``legs``, ``events`` and, for the figures' cells, trace arrays) to these functions.
 """
@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
+from ..experiments.paper import FIGURES, PAPER_COLUMN, PAPER_TABLE2, TABLE2_METRICS
 from ..io import write_csv
 from ..metrics import LEG_METRIC_NAMES
-from ..paper import FIGURES, PAPER_COLUMN, PAPER_TABLE2, TABLE2_METRICS
-from ..scenarios import SCENARIOS
+from ..sim.scenarios import SCENARIOS
 from .figures import Band, plot_bands
 
 __all__ = [

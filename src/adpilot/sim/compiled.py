@@ -4,7 +4,7 @@ One kernel, :func:`run_kernel`, runs a whole episode: plant (ZOH or RK4), actuat
 pre-drawn disturbance and every controller family (PID, ADHDP in both the working and the literal
 form, adaptive RBF, parallel), learning included, with the same order of operations as
 :func:`adpilot.sim.reference.simulate`. The scalar pieces are *the same functions* as the readable
-code, compiled: :func:`~adpilot.control.pid.pid_step`, :func:`~adpilot.actuator.actuator_step`,
+code, compiled: :func:`~adpilot.control.pid.pid_step`, :func:`~adpilot.plant.actuator.actuator_step`,
 :func:`~adpilot.control.base.wrap_angle`, :func:`~adpilot.control.base.utility_eq28`,
 :func:`~adpilot.control.adhdp.schedule_at` and
 :func:`~adpilot.control.parallel.select_rudder_code`. The network passes are loop versions of
@@ -27,22 +27,27 @@ from typing import Any
 import numba
 import numpy as np
 
-from ..actuator import actuator_step
 from ..control.adhdp import schedule_at
 from ..control.base import utility_eq28, wrap_angle
 from ..control.parallel import SELECTION_RULES, select_rudder_code
 from ..control.pid import pid_step
+from ..control.pid_nomoto import scheduled_pd_gains
+from ..plant.actuator import actuator_step
+from .plant import leg_target, range_code
 
 __all__ = ["FAMILIES", "pack", "run_kernel", "supports", "unpack", "warm_start_fit", "warm_start_kernel"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 _pid_step = _jit(pid_step)
+_sched_gains = _jit(scheduled_pd_gains)
 _actuator_step = _jit(actuator_step)
 _wrap = _jit(wrap_angle)
 _utility = _jit(utility_eq28)
 _sched = _jit(schedule_at)
 _select = _jit(select_rudder_code)
+_leg_target = _jit(leg_target)
+_range_code = _jit(range_code)
 
 #: controller family → kernel code
 FAMILIES = {"pid": 0, "adhdp": 1, "rbf": 2, "parallel": 3}
@@ -368,8 +373,15 @@ def run_kernel(
     cmd_out,
     app_out,
     diag,
+    psi_lim,
+    r_lim,
+    info,
 ):
-    """One episode. Fills X (n+1, 3), cmd_out, app_out (n+1) and diag; returns (n_run, stop, n_learn, div_k)."""
+    """One episode. Fills X (n+1, 3), cmd_out, app_out (n+1), diag and info; returns (n_run, stop, n_learn, div_k).
+
+    ``stop`` is a code of :data:`adpilot.sim.plant.STOP_REASONS` (0: ran to the end); ``info`` gets
+    [the leg's target at the stop, failed control periods, first failed step, control periods].
+    """
     hmax = max(sc.max(), sa.max(), 3)
     inp = np.zeros(hmax)
     acts_c = np.zeros((sc.shape[0], hmax))
@@ -417,12 +429,21 @@ def run_kernel(
     k = 0
     k1 = np.zeros(3)
     x = np.zeros(3)
+    ref_prev = math.nan
+    target = 0.0
+    n_fail = 0
+    k_fail = 0
+    n_periods = 0
     while k < n:
-        if not (math.isfinite(v) and math.isfinite(r) and math.isfinite(psi)):
-            stop = 1
+        rk = ref[k]
+        if rk != ref_prev:
+            target = _leg_target(psi, rk) if math.isfinite(psi) else 0.0
+            ref_prev = rk
+        code = _range_code(v, r, psi, target, psi_lim, r_lim)
+        if code != 0:
+            stop = code
             n_run = k
             break
-        rk = ref[k]
         e = _wrap(rk - psi)
         ed = -r
         if have_prev:
@@ -455,6 +476,9 @@ def run_kernel(
             if has_rbf:
                 _rbf_learn(rp, cen, Wr, h, pe, ped, tc)
         if fam == 0:
+            if pp[8] > 0.0 and rk != pst[2]:  # a new leg: gains for its course change (pid_nomoto)
+                pp[0], pp[2] = _sched_gains(abs(e), pp[9], pp[10], pp[11], pp[12], pp[13], pp[14], pp[15])
+                pst[2] = rk
             u, pst[0], pst[1] = _pid_step(
                 e, ed, pst[0], pst[1], pp[0], pp[1], pp[2], pp[3], tc, d_on_error, pp[5], cond_aw
             )
@@ -469,10 +493,12 @@ def run_kernel(
             _rbf_h(rp, cen, e, ed, h)
             ur = _rbf_command(rp, Wr, h, e, ed)
             cmd, source = _select(ua, ur, e, sign, sel)
-        if not math.isfinite(cmd):
-            stop = 2
-            n_run = k
-            break
+        n_periods += 1
+        if not math.isfinite(cmd):  # the safe action: rudder to midships (the reference engine's rule)
+            if n_fail == 0:
+                k_fail = k
+            n_fail += 1
+            cmd = 0.0
         have_prev = True
         pe = e
         ped = ed
@@ -505,6 +531,10 @@ def run_kernel(
     if n_run > 0:
         cmd_out[n_run] = cmd_out[n_run - 1]
         app_out[n_run] = app_out[n_run - 1]
+    info[0] = target
+    info[1] = n_fail
+    info[2] = k_fail
+    info[3] = n_periods
     return n_run, stop, n_learn, div_k
 
 
@@ -516,7 +546,7 @@ def _f(A, B, w, x, u, out):
 
 @_jit
 def _rk4(A, B, w, x, u, dt, _scratch):
-    # adpilot.integrate.rk4_step on ẋ = A x + B u + w
+    # adpilot.plant.integrate.rk4_step on ẋ = A x + B u + w
     k1 = np.empty(3)
     k2 = np.empty(3)
     k3 = np.empty(3)
@@ -777,8 +807,8 @@ def pack(controller: Any) -> dict[str, Any]:
     """The kernel's controller arguments for ``controller`` (after its reset / begin_episode)."""
     fam = FAMILIES[controller.family]
     ctx = controller.context
-    pp = np.zeros(8)
-    pst = np.zeros(2)
+    pp = np.zeros(16)
+    pst = np.zeros(3)
     ap = np.zeros(len(_AP))
     ai = np.zeros(len(_AI), dtype=np.int64)
     ast = np.zeros(7)
@@ -791,17 +821,22 @@ def pack(controller: Any) -> dict[str, Any]:
     sel = 0
     if fam == 0:
         c = controller.cfg
-        pp[:] = (
-            c.kp,
+        kp, kd = controller.gains()
+        pp[:8] = (
+            kp,
             c.ki,
-            c.kd,
+            kd,
             c.filter_coefficient,
             ctx.control_period_s,
             ctx.max_rudder_rad,
             c.derivative_on == "error",
             c.anti_windup == "conditional",
         )
-        pst[:] = (controller._integral, controller._filt)
+        sched = controller.schedule()
+        if sched is not None:
+            pp[8] = 1.0
+            pp[9:16] = sched
+        pst[:] = (controller._integral, controller._filt, controller._leg_ref)
     adhdp = controller if fam == 1 else (controller.actor if fam == 3 else None)
     rbf = controller if fam == 2 else (controller.adaptive if fam == 3 else None)
     if adhdp is not None:
@@ -901,7 +936,10 @@ def unpack(controller: Any, packed: dict[str, Any]) -> None:
     """Write the kernel's final controller state back into ``controller``."""
     fam = packed["fam"]
     if fam == 0:
-        controller._integral, controller._filt = float(packed["pst"][0]), float(packed["pst"][1])
+        pst = packed["pst"]
+        controller._integral, controller._filt = float(pst[0]), float(pst[1])
+        controller._leg_ref = float(pst[2])
+        controller.set_gains(float(packed["pp"][0]), float(packed["pp"][2]))
     adhdp = controller if fam == 1 else (controller.actor if fam == 3 else None)
     rbf = controller if fam == 2 else (controller.adaptive if fam == 3 else None)
     if adhdp is not None:

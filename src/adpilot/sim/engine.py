@@ -22,15 +22,16 @@ from typing import Any
 
 import numpy as np
 
-from ..actuator import RudderLimits
 from ..control.base import Controller
-from ..disturbance import WhiteNoise
 from ..errors import ConfigError
-from ..scenarios import Scenario
-from ..ship.model import ShipModel
+from ..plant.actuator import RudderLimits
+from ..plant.disturbance import WhiteNoise
+from ..plant.ship.model import ShipModel
 from .episode import build_result, prepare
+from .plant import failure_event, state_limits, stop_event
 from .reference import loop_parts, run_config, simulate
 from .result import SimResult
+from .scenarios import Scenario
 from .spec import RunSpec
 
 __all__ = ["ENGINES", "compiled_available", "run", "run_batch", "simulate_compiled", "simulate_with"]
@@ -151,6 +152,8 @@ def simulate_compiled(
     app = np.zeros(n + 1)
     n_ctrl = -(-n // pre.m) + 1
     diag = np.full((n_ctrl, 7), np.nan)
+    info = np.zeros(4)
+    psi_lim, r_lim = state_limits(ship.particulars.length_m, ship.particulars.speed_mps)
     n_run, stop, n_learn, div_k = mod.run_kernel(
         p["fam"],
         p["sign"],
@@ -191,6 +194,9 @@ def simulate_compiled(
         cmd,
         app,
         diag,
+        psi_lim,
+        r_lim,
+        info,
     )
     mod.unpack(controller, p)
     events: list[str] = []
@@ -202,10 +208,10 @@ def simulate_compiled(
         diagnostics = {k: diag[:n_learn, i].copy() for i, k in enumerate(names)}
     if div_k >= 0 and (stop == 0 or div_k < n_run):
         events.append(f"diverged at t = {div_k * pre.dt:.3f} s")
-    if stop == 1:
-        events.append(f"non-finite state at t = {n_run * pre.dt:.3f} s; run stopped")
-    elif stop == 2:
-        events.append(f"non-finite rudder command at t = {n_run * pre.dt:.3f} s; run stopped")
+    if info[1] > 0:
+        events.insert(0, failure_event(info[2] * pre.dt, "non-finite rudder command", int(info[1]), int(info[3])))
+    if stop:
+        events.append(stop_event(stop, n_run * pre.dt, X[n_run, 2], info[0], X[n_run, 1], r_lim))
     if config is None:
         config = run_config(controller, scenario, ship, rudder, disturbance, pre.dt, integrator, seed)
     return build_result(

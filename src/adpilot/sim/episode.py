@@ -14,14 +14,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..actuator import RudderLimits, actuator_step
 from ..control.base import Observation, utility_eq28, wrap_angle, wrap_angles
-from ..disturbance import WhiteNoise
 from ..errors import ConfigError
-from ..integrate import rk4_step
-from ..scenarios import Scenario
+from ..plant.actuator import RudderLimits, actuator_step
+from ..plant.disturbance import WhiteNoise
+from ..plant.integrate import rk4_step
 from .plant import INTEGRATORS, Plant, check_run_size, discretise, setpoint_schedule
 from .result import SimResult, frozen_array
+from .scenarios import Scenario
 
 __all__ = ["Episode", "Prepared", "build_result", "prepare"]
 
@@ -52,6 +52,10 @@ def prepare(
     if integrator not in INTEGRATORS:
         raise ConfigError("simulation.integrator", integrator, f"must be one of {list(INTEGRATORS)}")
     n = check_run_size(scenario, dt, control_period_s)
+    if getattr(plant, "kind", None) == "linear" and hasattr(plant, "particulars"):
+        from ..plant.ship.timescale import check_sampling
+
+        check_sampling(plant, dt, control_period_s)
     dt = float(dt)
     m = round(control_period_s / dt)
     ref = setpoint_schedule(scenario, dt, n)
@@ -116,7 +120,7 @@ class Episode:
         self._kc = self.n + 1
         self._changed: tuple | None = None
         if scenario.change is not None:
-            from ..ship.model import ShipModel
+            from ..plant.ship.model import ShipModel
 
             plant2 = ShipModel(scenario.change.apply(plant.particulars))
             self._kc = round(scenario.change.t_s / self.dt)

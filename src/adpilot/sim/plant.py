@@ -1,7 +1,7 @@
 """The plant interface the engines step, and the pieces of one run both engines share.
 
 A plant is a deterministic model ẋ = f(x, δ) + ω with state [v, r, ψ] (the heading last), no
-random state. :class:`Plant` is the interface; :class:`~adpilot.ship.ShipModel` (the linear model
+random state. :class:`Plant` is the interface; :class:`~adpilot.plant.ship.ShipModel` (the linear model
 of eqs 24–27) implements it. A new model (e.g. a nonlinear one) implements the same methods and a
 ``kind``; the engines branch on ``kind``, their callers (``run``, ``sweep``, ``reproduce``) do not
 change.
@@ -13,25 +13,34 @@ discretisation are one implementation.
 
 from __future__ import annotations
 
+import math
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from ..errors import ConfigError, check_finite_positive, check_in_range
-from ..integrate import zoh_discretise
-from ..scenarios import Scenario
+from ..plant.integrate import zoh_discretise
+from .scenarios import Scenario
 
 __all__ = [
     "DT_RANGE_S",
     "INTEGRATORS",
+    "LOST_HEADING_RAD",
     "MAX_SEED",
     "MAX_STEPS",
+    "MAX_YAW_RATE_PRIME",
+    "STOP_REASONS",
     "Plant",
     "check_run_size",
     "check_seed",
     "discretise",
+    "failure_event",
+    "leg_target",
+    "range_code",
     "setpoint_schedule",
     "spawn_generators",
+    "state_limits",
+    "stop_event",
 ]
 
 #: Most integration steps one run may have (≈ 300 MB of memory at the limit; docs/files.md).
@@ -129,3 +138,67 @@ def discretise(plant: Plant, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndar
         raise ConfigError("plant.kind", plant.kind, "the zoh integrator needs a linear plant (use rk4)")
     Phi, G = zoh_discretise(plant.A, np.column_stack([plant.B, np.eye(3)]), dt)  # type: ignore[attr-defined]
     return Phi, np.ascontiguousarray(G[:, 0]), np.ascontiguousarray(G[:, 1:])
+
+
+# ---------------------------------------------------------------------------------------------
+# the physical range of a run (both engines: a run that leaves it ends as diverged)
+# ---------------------------------------------------------------------------------------------
+
+#: A heading this far [rad] from where the leg was meant to end (the set-point on the unwrapped
+#: axis nearest the leg's start) is lost: a full turn past the target. No controller that holds a
+#: course turns the ship through a full circle beyond it.
+LOST_HEADING_RAD = 2.0 * math.pi
+#: The largest nondimensional yaw rate r' = |r| L/U a run may reach. r' = 2 is a turning diameter
+#: of one ship length, tighter than any real ship turns; the linear model with a ±35° rudder reaches
+#: 5–14 on the fleet's stable hulls; 50 is beyond any hull, so a run there has blown up.
+MAX_YAW_RATE_PRIME = 50.0
+
+#: Kernel stop codes → what happened (0: ran to the end).
+STOP_REASONS = {1: "non-finite state", 3: "lost the heading", 4: "yaw rate beyond reach"}
+
+
+def state_limits(length_m: float, speed_mps: float) -> tuple[float, float]:
+    """(heading limit [rad], yaw-rate limit [rad/s]) of a run on a hull of this length and speed."""
+    return LOST_HEADING_RAD, MAX_YAW_RATE_PRIME * speed_mps / length_m
+
+
+def leg_target(psi: float, ref: float) -> float:
+    """The set-point ``ref`` on the unwrapped heading axis nearest ``psi`` [rad] (the leg's target)."""
+    d = (ref - psi + math.pi) % (2.0 * math.pi)
+    if d <= 0.0:
+        d += 2.0 * math.pi
+    return psi + (d - math.pi)
+
+
+def range_code(v: float, r: float, psi: float, target: float, psi_limit: float, r_limit: float) -> int:
+    """0 if the state is inside the physical range, else the stop code of :data:`STOP_REASONS`."""
+    if not (math.isfinite(v) and math.isfinite(r) and math.isfinite(psi)):
+        return 1
+    if abs(psi - target) > psi_limit:
+        return 3
+    if abs(r) > r_limit:
+        return 4
+    return 0
+
+
+def stop_event(code: int, t: float, psi: float, target: float, r: float, r_limit: float) -> str:
+    """The event of a run stopped by :func:`range_code` (the same text from both engines)."""
+    if code == 1:
+        return f"non-finite state at t = {t:.3f} s; run stopped"
+    if code == 3:
+        return (
+            f"diverged at t = {t:.3f} s: lost the heading ({math.degrees(abs(psi - target)):.0f}° from the leg's "
+            f"set-point, limit {math.degrees(LOST_HEADING_RAD):.0f}°); run stopped"
+        )
+    return (
+        f"diverged at t = {t:.3f} s: yaw rate {math.degrees(abs(r)):.4g} °/s beyond any hull's reach (limit "
+        f"{math.degrees(r_limit):.4g} °/s, r' = {MAX_YAW_RATE_PRIME:g}); run stopped"
+    )
+
+
+def failure_event(t_first: float, reason: str, n_failed: int, n_periods: int) -> str:
+    """The event of a controller that could not act (its safe action: rudder to midships)."""
+    return (
+        f"controller-failure at t = {t_first:.3f} s: {reason}; rudder to midships in {n_failed} of "
+        f"{n_periods} control periods"
+    )

@@ -16,15 +16,15 @@ from typing import Any
 
 import numpy as np
 
-from ..actuator import RUDDER_PRESETS, RudderLimits
 from ..control.base import Controller, Observation, utility_eq28
-from ..disturbance import DISTURBANCE_PRESETS, WhiteNoise
 from ..errors import ConfigError
-from ..scenarios import Scenario
-from ..ship.model import ShipModel
+from ..plant.actuator import RUDDER_PRESETS, RudderLimits
+from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..plant.ship.model import ShipModel
 from .episode import Episode, build_result
-from .plant import check_seed, spawn_generators
+from .plant import check_seed, failure_event, leg_target, range_code, spawn_generators, state_limits, stop_event
 from .result import SimResult
+from .scenarios import Scenario
 
 __all__ = ["check_context", "loop_parts", "run_config", "simulate"]
 
@@ -143,10 +143,19 @@ def simulate(
     events: list[str] = []
     n_run = ep.n
     isfinite = math.isfinite
+    psi_lim, r_lim = state_limits(ship.particulars.length_m, ship.particulars.speed_mps)
+    ref_prev = math.nan
+    target = 0.0
+    n_fail, k_fail, fail_reason, n_periods = 0, 0, "", 0
     while not ep.done:
         k = ep.k
-        if not ep.state_finite():
-            events.append(f"non-finite state at t = {k * ep.dt:.3f} s; run stopped")
+        v, r, psi, ref = ep.v[k], ep.r[k], ep.psi[k], ep.reference[k]
+        if ref != ref_prev:  # a new leg (or the first): its target on the unwrapped axis
+            target = leg_target(psi, ref) if isfinite(psi) else 0.0
+            ref_prev = ref
+        code = range_code(v, r, psi, target, psi_lim, r_lim)
+        if code:
+            events.append(stop_event(code, k * ep.dt, psi, target, r, r_lim))
             n_run = k
             break
         obs = ep.observation()
@@ -157,16 +166,23 @@ def simulate(
             if d.get("diverged") and not any(ev.startswith("diverged") for ev in events):
                 events.append(f"diverged at t = {k * ep.dt:.3f} s")
         cmd = controller.act(obs)
-        if not isfinite(cmd):
-            events.append(f"non-finite rudder command at t = {k * ep.dt:.3f} s; run stopped")
-            n_run = k
-            break
+        n_periods += 1
+        failure = controller.take_failure()
+        if failure is None and not isfinite(cmd):
+            failure = "non-finite rudder command"
+        if failure is not None:  # the documented safe action: rudder to midships
+            if n_fail == 0:
+                k_fail, fail_reason = k, failure
+            n_fail += 1
+            cmd = 0.0
         prev_obs = obs
         if callback is not None and callback(k, obs, cmd):
             events.append(f"stopped by callback at t = {k * ep.dt:.3f} s")
             n_run = k
             break
         ep.advance(cmd)
+    if n_fail:
+        events.insert(0, failure_event(k_fail * ep.dt, fail_reason, n_fail, n_periods))
     X, ref, cmd_arr, app_arr = ep.arrays(n_run)
     if config is None:
         config = run_config(controller, scenario, ship, rudder, disturbance, ep.dt, integrator, seed)

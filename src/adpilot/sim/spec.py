@@ -10,7 +10,8 @@ JSON)::
     [simulation]
     dt_s = 0.01
     integrator = "zoh"
-    [ship]            # particulars (SI), or ship = "paper" (or another name of adpilot.ship.fleet) or a .toml path
+    time_scale = "as-given"   # or "ship": dt and the controller's times in the ship's own time
+    [ship]            # particulars (SI), or ship = "paper" (a name of adpilot.plant.ship.fleet) or a .toml path
     [rudder]          # name, max_angle_deg, max_rate_degps, servo_time_constant_s; or a preset name
     [disturbance]     # intensities; or a preset name
     [scenario]        # set-points; or a scenario name or .toml path
@@ -33,21 +34,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..actuator import RUDDER_PRESETS, RudderLimits
-from ..disturbance import DISTURBANCE_PRESETS, WhiteNoise
 from ..errors import ConfigError, short_repr
-from ..scenarios import SCENARIOS, Scenario, get_scenario, scenario_from_mapping
-from ..ship import PAPER_SHIP, ShipModel, ShipParticulars, load_particulars, particulars_from_mapping
+from ..plant.actuator import RUDDER_PRESETS, RudderLimits
+from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..plant.ship import PAPER_SHIP, ShipModel, ShipParticulars, load_particulars, particulars_from_mapping
 from .plant import INTEGRATORS, check_run_size, check_seed
+from .scenarios import SCENARIOS, Scenario, get_scenario, scenario_from_mapping
 
-__all__ = ["SPEC_FORMAT_VERSION", "SPEC_KEYS", "RunSpec", "apply_overrides", "resolve_mapping"]
+__all__ = ["SPEC_FORMAT_VERSION", "SPEC_KEYS", "TIME_SCALES", "RunSpec", "apply_overrides", "resolve_mapping"]
 
 #: Version of the mapping :meth:`RunSpec.to_dict` writes.
 SPEC_FORMAT_VERSION = 1
 #: Top-level keys of a run specification (``run`` and ``mode`` are informational and ignored on load).
 SPEC_KEYS = ("seed", "simulation", "ship", "rudder", "disturbance", "scenario", "controller")
 _INFO_KEYS = ("run", "mode", "format_version")
-_SIM_KEYS = ("dt_s", "integrator")
+_SIM_KEYS = ("dt_s", "integrator", "time_scale")
+#: ``simulation.time_scale``: the numbers as given, or every time given for the paper's ship rescaled
+#: to the run's ship (:mod:`adpilot.plant.ship.timescale`, :mod:`adpilot.control.timing`).
+TIME_SCALES = ("as-given", "ship")
 
 
 def _json(data: Any) -> str:
@@ -120,7 +124,7 @@ def resolve_mapping(data: Any, where: str = "run") -> dict[str, Any]:
     if isinstance(ship, str):
         from pathlib import Path
 
-        from ..ship.fleet import FLEET, fleet_ship
+        from ..plant.ship.fleet import FLEET, fleet_ship
 
         if ship in FLEET or not (ship.endswith(".toml") or Path(ship).exists()):
             ship = fleet_ship(ship).to_dict()
@@ -235,6 +239,9 @@ class RunSpec:
     integrator : {"zoh", "rk4"}
     seed : int
         Split by ``SeedSequence`` into the noise and controller generators.
+    time_scale_factor : float or None
+        Set when the spec was built with ``time_scale = "ship"``: the factor (L/U)/20 s its times
+        were rescaled by (``dt_s`` and the controller table hold the rescaled values).
     """
 
     controller_json: str
@@ -245,14 +252,18 @@ class RunSpec:
     dt_s: float = 0.01
     integrator: str = "zoh"
     seed: int = 0
+    time_scale_factor: float | None = None
 
     def __post_init__(self) -> None:
+        from ..plant.ship.timescale import check_sampling
+
         check_seed(self.seed)
         if self.integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", self.integrator, f"must be one of {list(INTEGRATORS)}")
         # builds (and caches) the controller once: validates the table against this ship and rudder
         ctrl = _template(self.controller_json, self.ship, self.rudder)
         check_run_size(self.scenario, self.dt_s, ctrl.context.control_period_s)
+        check_sampling(_plant(self.ship), self.dt_s, ctrl.context.control_period_s)
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
@@ -293,6 +304,9 @@ class RunSpec:
         if isinstance(dt, bool) or not isinstance(dt, (int, float)):
             raise ConfigError("simulation.dt_s", dt, "must be a number [s]")
         integ = sim.get("integrator", "zoh")
+        time_scale = sim.get("time_scale", "as-given")
+        if time_scale not in TIME_SCALES:
+            raise ConfigError("simulation.time_scale", short_repr(time_scale), f"must be one of {list(TIME_SCALES)}")
         ship = particulars_from_mapping(d["ship"], where="ship")
         r = d["rudder"]
         if not isinstance(r, dict):
@@ -340,6 +354,14 @@ class RunSpec:
             from ..control.registry import controller_from_mapping
 
             ctrl = controller_from_mapping(ctrl, ShipModel(ship), rudder).config()
+        factor = None
+        if time_scale == "ship":
+            from ..control.timing import scale_controller_table
+            from ..plant.ship.timescale import time_scale_factor
+
+            factor = time_scale_factor(_plant(ship))
+            ctrl = scale_controller_table(ctrl, factor)
+            dt = float(dt) * factor
         return cls(
             controller_json=_json(ctrl),
             scenario=scenario,
@@ -349,6 +371,7 @@ class RunSpec:
             dt_s=float(dt),
             integrator=integ if isinstance(integ, str) else short_repr(integ),
             seed=check_seed(d["seed"]),
+            time_scale_factor=factor,
         )
 
     # -- views -----------------------------------------------------------------------------------
@@ -378,7 +401,7 @@ class RunSpec:
 
     def to_dict(self) -> dict[str, Any]:
         """The full run mapping (TOML/JSON-ready); :meth:`from_dict` of it gives this spec back."""
-        return {
+        out = {
             "seed": self.seed,
             "simulation": {"dt_s": self.dt_s, "integrator": self.integrator},
             "ship": self.ship.to_dict(),
@@ -387,6 +410,9 @@ class RunSpec:
             "scenario": self.scenario.to_dict(),
             "controller": self.controller,
         }
+        if self.time_scale_factor is not None:  # informational: the numbers above are already rescaled
+            out["run"] = {"time_scale": "ship", "time_scale_factor": self.time_scale_factor}
+        return out
 
     def replace(self, **overrides: Any) -> RunSpec:
         """A copy with dotted overrides applied (``seed=3``, ``**{"ship.speed_mps": 9.0}``)."""

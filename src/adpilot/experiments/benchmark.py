@@ -1,0 +1,601 @@
+"""``adpilot benchmark``: ships × manoeuvres × controllers, each cell against its time-optimal bound.
+
+The benchmark is data (:data:`MANOEUVRES`, :data:`adpilot.plant.ship.fleet.FLEET`, the ``fast`` rudder,
+the ``default`` disturbance, ``dt`` = 0.05 s) run as a predefined sweep (:func:`benchmark_plan`)
+on the sweep machinery: the runs go into ``OUT/runs.sqlite`` (resumable: a killed benchmark
+continues where it stopped), on a process pool or Dask. Two things are computed once per case and
+cached in ``OUT``:
+
+- ``bounds.json``: the settle-in-band (±2 %) time-optimal bound (:mod:`adpilot.experiments.bound`) of every
+  ship and step size, from rest;
+- ``tuned/<ship>-<step>.json``: the ``pid-cell`` baseline, a PID tuned for that ship and that step
+  size by :func:`adpilot.experiments.tune.tune_pid` (settling objective, overshoot ≤ 5 % on every seed, rudder
+  travel ≤ 400° on the noise-free turn: the same constraints as the shipped ``pid-tuned``).
+
+The leaderboard (:mod:`adpilot.report.leaderboard`) is a function of the stored runs and the bounds.
+Every cell, metric and baseline is defined in docs/benchmark.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError, RunAbortedError
+from ..io import atomic_write_text, json_clean
+from ..plant.actuator import RUDDER_PRESETS, rudder_for_ship
+from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, size_class
+from ..plant.ship.particulars import ShipParticulars, load_particulars
+from ..plant.ship.timescale import REFERENCE_SHIP_TIME_S
+from ..sim.scenarios import Scenario
+from ..sim.spec import RunSpec
+from .store import RunStore
+from .sweep import SweepPlan, SweepPoint
+
+__all__ = [
+    "BENCH_DT_S",
+    "BENCH_RUDDER",
+    "DEFAULT_CONTROLLERS",
+    "MANOEUVRES",
+    "BenchCell",
+    "BenchShip",
+    "bench_bounds",
+    "bench_ship",
+    "bench_spec",
+    "benchmark",
+    "benchmark_plan",
+    "cell_pid_tables",
+    "default_cells",
+    "parse_ships",
+]
+
+#: Integration step of every benchmark run [s].
+BENCH_DT_S = 0.05
+#: The benchmark's rudder (35°, 7 °/s).
+BENCH_RUDDER = "fast"
+#: Turns last this long [s]; the narrow-river legs RIVER_LEG_S each.
+TURN_S = 300.0
+RIVER_LEG_S = 200.0
+#: ±band of the settling time (2 % of each leg's step).
+BAND = 0.02
+#: Seeds per cell (full / quick).
+SEEDS = 5
+QUICK_SEEDS = 2
+
+
+def _turn(name: str, deg: float) -> Scenario:
+    return Scenario(name, ((0.0, math.radians(deg)),), TURN_S)
+
+
+def _river(name: str, sign: float) -> Scenario:
+    h = math.radians(90.0) * sign
+    return Scenario(name, ((0.0, h), (RIVER_LEG_S, 0.0), (2 * RIVER_LEG_S, h)), 3 * RIVER_LEG_S)
+
+
+#: The manoeuvres: course changes of 10°, 30° and 90° to starboard (positive heading) and to port,
+#: and the narrow-river sequence 0 → ±90 → 0 → ±90° (paper S2 with 200 s legs), both ways.
+MANOEUVRES: dict[str, Scenario] = {
+    "stbd-10": _turn("stbd-10", 10.0),
+    "port-10": _turn("port-10", -10.0),
+    "stbd-30": _turn("stbd-30", 30.0),
+    "port-30": _turn("port-30", -30.0),
+    "stbd-90": _turn("stbd-90", 90.0),
+    "port-90": _turn("port-90", -90.0),
+    "river-stbd": _river("river-stbd", 1.0),
+    "river-port": _river("river-port", -1.0),
+}
+
+#: Manoeuvres outside the benchmark, for choosing among trained controllers (validation, not test):
+#: 20° to starboard and 60° to port.
+VALIDATION_MANOEUVRES: dict[str, Scenario] = {
+    "stbd-20": _turn("stbd-20", 20.0),
+    "port-60": _turn("port-60", -60.0),
+}
+
+#: The quick benchmark (CI): two ships, three manoeuvres.
+QUICK_SHIPS = ("paper", "unstable", "usv-6")
+QUICK_MANOEUVRES = ("stbd-10", "port-90", "river-stbd")
+
+#: The controllers of the default leaderboard. ``pid-cell`` is the per-cell tuned PID.
+DEFAULT_CONTROLLERS = ("pid-tuned", "pid-cell", "pid-nomoto", "mpc", "mpc-adaptive", "parallel", "adhdp")
+
+
+@dataclass(frozen=True)
+class BenchShip:
+    """A hull of the benchmark and the conditions it is run under.
+
+    Attributes
+    ----------
+    name : str
+        Its name on the leaderboard (a fleet name, or a particulars file's stem).
+    particulars : ShipParticulars
+    rudder : str
+        Rudder preset (``fast`` for the original nine ships; the class rule for the others).
+    time_scale : {"as-given", "ship"}
+        ``ship``: the run's dt, the controllers' times, the windows and the bound's grid in the ship's
+        own time (:mod:`adpilot.plant.ship.timescale`).
+    """
+
+    name: str
+    particulars: ShipParticulars
+    rudder: str = BENCH_RUDDER
+    time_scale: str = "as-given"
+
+    @property
+    def factor(self) -> float:
+        """What the benchmark's times are multiplied by: (L/U)/20 s in ship time, else 1."""
+        if self.time_scale != "ship":
+            return 1.0
+        p = self.particulars
+        return (p.length_m / p.speed_mps) / REFERENCE_SHIP_TIME_S
+
+    @property
+    def size_class(self) -> str:
+        """``small``, ``medium`` or ``large`` (:func:`adpilot.plant.ship.fleet.size_class`)."""
+        return size_class(self.particulars.length_m)
+
+
+def bench_ship(name: str, rudder: str | None = None) -> BenchShip:
+    """A fleet ship by name, or a particulars file, under the benchmark's conditions for it.
+
+    The original nine ships keep the ``fast`` rudder and the paper's times; the scale fleet and any
+    hull given as a file run in their own time with the rudder of their class
+    (:func:`adpilot.plant.actuator.rudder_for_ship`); ``rudder`` overrides the rudder.
+    """
+    if rudder is not None and rudder not in RUDDER_PRESETS:
+        raise ConfigError("--rudder", rudder, f"unknown preset; allowed: {sorted(RUDDER_PRESETS)}")
+    if name in FLEET:
+        p = FLEET[name]
+        if name in ORIGINAL_FLEET:
+            return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given")
+        return BenchShip(name, p, rudder or rudder_for_ship(p.length_m), "ship")
+    if not (name.endswith(".toml") or Path(name).is_file()):
+        raise ConfigError("--ships", name, f"unknown ship; allowed: {sorted(FLEET)} or a particulars .toml file")
+    p = load_particulars(name)
+    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(p.length_m), "ship")
+
+
+def parse_ships(text: str | None, rudder: str | None = None) -> list[BenchShip]:
+    """``--ships a,b,FILE.toml`` (default: the whole fleet), each with its conditions (:func:`bench_ship`)."""
+    if text is None:
+        return [bench_ship(n, rudder) for n in FLEET]
+    items = [x.strip() for x in text.split(",")]
+    if not items or any(not x for x in items):
+        raise ConfigError("--ships", text, "must be a comma-separated list of fleet names or particulars files")
+    ships = [bench_ship(x, rudder) for x in dict.fromkeys(items)]
+    names = [s.name for s in ships]
+    if len(set(names)) != len(names):
+        raise ConfigError("--ships", text, "two ships have the same name (file stems must differ from fleet names)")
+    return ships
+
+
+def _scaled_scenario(sc: Scenario, factor: float) -> Scenario:
+    if factor == 1.0:
+        return sc
+    return Scenario(sc.name, tuple((t * factor, h) for t, h in sc.setpoints), sc.duration_s * factor)
+
+
+@dataclass(frozen=True)
+class BenchCell:
+    """One cell: a ship (a fleet name, or a :class:`BenchShip`) and a manoeuvre."""
+
+    ship: str
+    manoeuvre: str
+    hull: BenchShip | None = None
+
+    def __post_init__(self) -> None:
+        if self.hull is None:
+            object.__setattr__(self, "hull", bench_ship(self.ship))
+
+    @property
+    def name(self) -> str:
+        """``ship/manoeuvre``."""
+        return f"{self.ship}/{self.manoeuvre}"
+
+    @property
+    def scenario(self) -> Scenario:
+        """The manoeuvre's scenario (its times in the ship's time if the hull runs in it)."""
+        sc = MANOEUVRES[self.manoeuvre] if self.manoeuvre in MANOEUVRES else VALIDATION_MANOEUVRES[self.manoeuvre]
+        return _scaled_scenario(sc, self.hull.factor)
+
+    def steps_deg(self) -> list[float]:
+        """|step| of each leg [deg] (each leg starts from rest at the previous set-point)."""
+        sc = self.scenario
+        prev = sc.initial_heading_rad
+        out = []
+        for _, _, target in sc.legs:
+            out.append(round(abs(math.degrees(target - prev)), 9))
+            prev = target
+        return out
+
+    def spec(self, controller: Any, seed: int = 0) -> RunSpec:
+        """The cell's run of ``controller`` with ``seed`` (:func:`bench_spec`)."""
+        return bench_spec(controller, self.scenario, self.hull, seed)
+
+    def windows_s(self) -> list[float]:
+        """Length of each leg [s]."""
+        return [t1 - t0 for t0, t1, _ in self.scenario.legs]
+
+
+def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed: int = 0) -> RunSpec:
+    """A run under the benchmark's conditions for ``ship``: its rudder, the default noise, dt = 0.05 s.
+
+    A hull that runs in its own time gets ``time_scale = "ship"``: dt and the controller's times are
+    rescaled by (L/U)/20 s (the scenario is passed as it is: :attr:`BenchCell.scenario` scales it).
+    """
+    hull = ship if isinstance(ship, BenchShip) else bench_ship(ship)
+    return RunSpec.create(
+        controller,
+        scenario=scenario,
+        ship=hull.particulars,
+        rudder=hull.rudder,
+        disturbance="default",
+        dt_s=BENCH_DT_S,
+        time_scale=hull.time_scale,
+        seed=seed,
+    )
+
+
+def default_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list[BenchCell]:
+    """Every ship × every manoeuvre (``quick``: :data:`QUICK_SHIPS` × :data:`QUICK_MANOEUVRES`).
+
+    ``ships`` replaces the fleet (``--ships``).
+    """
+    if ships is None:
+        ships = [bench_ship(s) for s in (QUICK_SHIPS if quick else tuple(FLEET))]
+    mans = QUICK_MANOEUVRES if quick else tuple(MANOEUVRES)
+    return [BenchCell(s.name, m, s) for s in ships for m in mans]
+
+
+def _progress(msg: str, quiet: bool) -> None:
+    if not quiet:
+        print(msg, file=sys.stderr, flush=True)
+
+
+def _key(data: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(json_clean(data, True), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _pool_map(fn, items: list, workers: int) -> list:
+    """``map`` on a spawn process pool (serial for one worker or one item); order kept."""
+    if workers <= 1 or len(items) <= 1:
+        return [fn(x) for x in items]
+    import multiprocessing as mp
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .sweep import _watch_parent
+
+    try:
+        with ProcessPoolExecutor(
+            max_workers=min(workers, len(items)),
+            mp_context=mp.get_context("spawn"),
+            initializer=_watch_parent,
+            initargs=(os.getpid(),),
+        ) as ex:
+            return list(ex.map(fn, items))
+    except BrokenProcessPool:
+        raise RunAbortedError("a worker process died; what was finished is cached: run again to resume") from None
+
+
+# ---------------------------------------------------------------------------------------------
+# bounds (cached)
+# ---------------------------------------------------------------------------------------------
+
+BOUNDS_FORMAT_VERSION = 1
+
+
+def _bound_key(hull: BenchShip, step_deg: float) -> dict[str, Any]:
+    key = {
+        "v": BOUNDS_FORMAT_VERSION,
+        "ship": hull.particulars.to_dict(),
+        "rudder": RUDDER_PRESETS[hull.rudder].to_dict(),
+        "step_deg": step_deg,
+        "band": BAND,
+    }
+    if hull.factor != 1.0:  # the grid, tail and tolerance in the ship's time (keys of the others unchanged)
+        key["time_factor"] = hull.factor
+    return key
+
+
+#: The bound's LP grid, starting tail and bisection tolerance [s] for the paper's ship (scaled per hull).
+BOUND_GRID_S = 0.25
+BOUND_TAIL_S = 60.0
+BOUND_TOL_S = 0.01
+
+
+def _compute_bound(item: tuple[BenchShip, float]) -> dict[str, Any]:
+    from ..plant.ship import ShipModel
+    from .bound import min_time_settle_in_band
+
+    hull, step = item
+    m = ShipModel(hull.particulars)
+    lim = RUDDER_PRESETS[hull.rudder]
+    f = hull.factor
+    t0 = time.monotonic()
+    kw: dict[str, Any] = {}
+    if f != 1.0:
+        kw = {"grid_s": BOUND_GRID_S * f, "t_max": 2000.0 * f, "tol": BOUND_TOL_S * f}
+    r = min_time_settle_in_band(
+        m.A, m.B, 0.0, math.radians(step), lim.max_angle_rad, lim.max_rate_radps, band=BAND, **kw
+    )
+    return {"settle_in_band_s": r.time_s, "tail_s": r.tail_s, "wall_s": time.monotonic() - t0}
+
+
+def _cached(need, lookup, compute, store, what: str, workers: int, quiet: bool) -> dict:
+    """``{item: value}`` for each item of ``need``, from the cache or computed on the pool.
+
+    ``lookup(item)`` gives the cached value (None if absent); the missing items are computed by
+    ``compute`` and kept by ``store(item, result) -> value``.
+    """
+    got: dict = {}
+    missing = []
+    for item in need:
+        v = lookup(item)
+        if v is None:
+            missing.append(item)
+        else:
+            got[item] = v
+    if missing:
+        _progress(f"benchmark: {what.format(n=len(missing))}", quiet)
+        for item, res in zip(missing, _pool_map(compute, missing, workers), strict=True):
+            got[item] = store(item, res)
+    return got
+
+
+def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False) -> dict[str, float]:
+    """The settle-in-band bound [s] of every (ship, step) the cells need, keyed ``"ship:step"``.
+
+    Cached in ``out/bounds.json`` (one entry per case, keyed by the ship's particulars, the rudder
+    and the band, so a changed definition is recomputed and a damaged file is rebuilt).
+    """
+    path = out / "bounds.json"
+    cached = _read_json(path)
+    entries = cached.get("entries", {}) if isinstance(cached, dict) and cached.get("v") == 1 else {}
+    if path.exists() and not entries and not quiet:
+        _progress(f"{path} is damaged or from another version; the bounds are recomputed", quiet)
+
+    def lookup(item):
+        e = entries.get(f"{item[0].name}:{item[1]:g}")
+        ok = isinstance(e, dict) and e.get("key") == _key(_bound_key(*item))
+        return e["settle_in_band_s"] if ok and isinstance(e.get("settle_in_band_s"), float) else None
+
+    def store(item, res):
+        entries[f"{item[0].name}:{item[1]:g}"] = {"key": _key(_bound_key(*item)), **res}
+        atomic_write_text(path, json.dumps(json_clean({"v": 1, "entries": entries}, True), indent=1) + "\n")
+        return res["settle_in_band_s"]
+
+    hulls = {c.ship: c.hull for c in cells}
+    need = [(hulls[n], s) for n, s in sorted({(c.ship, s) for c in cells for s in c.steps_deg()})]
+    what = f"computing {{n}} time-optimal bound(s) (LP, cached in {path})"
+    got = _cached(need, lookup, _compute_bound, store, what, workers, quiet)
+    return {f"{hull.name}:{step:g}": v for (hull, step), v in got.items()}
+
+
+# ---------------------------------------------------------------------------------------------
+# the per-cell tuned PID (cached)
+# ---------------------------------------------------------------------------------------------
+
+TUNE_FORMAT_VERSION = 1
+#: How ``pid-cell`` is tuned (the constraints of the shipped ``pid-tuned``; a smaller search).
+TUNE_SETTINGS = {
+    "objective": "settling",
+    "max_overshoot_pct": 5.0,
+    "max_rudder_travel_deg": 400.0,
+    "n_seeds": 2,
+    "maxiter": 15,
+    "popsize": 8,
+    "seed": 0,
+    "start": "pid-tuned",
+}
+
+
+def _tune_key(hull: BenchShip, step: float) -> dict[str, Any]:
+    key = {
+        "v": TUNE_FORMAT_VERSION,
+        "ship": hull.particulars.to_dict(),
+        "rudder": RUDDER_PRESETS[hull.rudder].to_dict(),
+        "step_deg": step,
+        "turn_s": TURN_S,
+        "dt_s": BENCH_DT_S,
+        "settings": TUNE_SETTINGS,
+    }
+    if hull.factor != 1.0:
+        key["time_factor"] = hull.factor
+    return key
+
+
+def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
+    """Tune ``pid-cell`` for one hull and step; the table is returned in the paper ship's time.
+
+    A hull that runs in its own time is tuned there (the start, the gain bounds, the period, dt and
+    the window rescaled by (L/U)/20 s), and the result is mapped back, so that the run's
+    ``time_scale = "ship"`` maps it onto the hull again.
+    """
+    from ..config import config_to_dict
+    from ..control.pid import PIDConfig
+    from ..control.registry import CONTROLLER_PRESETS
+    from ..control.timing import scale_controller_table
+    from ..plant.ship import ShipModel
+    from .tune import tune_pid
+
+    hull, step = item
+    f = hull.factor
+    _, params, period = CONTROLLER_PRESETS[TUNE_SETTINGS["start"]]
+    start_table = scale_controller_table({"type": "pid", "control_period_s": period, **params}, f)
+    start_table.pop("type")
+    period_f = start_table.pop("control_period_s")
+    start = PIDConfig(**start_table)
+    t0 = time.monotonic()
+    res = tune_pid(
+        _scaled_scenario(_turn("tune", step), f),
+        ship=ShipModel(hull.particulars),
+        rudder=RUDDER_PRESETS[hull.rudder],
+        objective=TUNE_SETTINGS["objective"],
+        max_overshoot_pct=TUNE_SETTINGS["max_overshoot_pct"],
+        max_rudder_travel_deg=TUNE_SETTINGS["max_rudder_travel_deg"],
+        n_seeds=TUNE_SETTINGS["n_seeds"],
+        maxiter=TUNE_SETTINGS["maxiter"],
+        popsize=TUNE_SETTINGS["popsize"],
+        seed=TUNE_SETTINGS["seed"],
+        start=start,
+        kp_bounds=(0.05, 50.0),
+        ki_bounds=(0.0, 0.05 / f),
+        kd_bounds=(0.5 * f, 500.0 * f),
+        control_period_s=period_f,
+        dt=BENCH_DT_S * f,
+        name="pid-cell",
+        quiet=True,
+    )
+    table = {"type": "pid", "control_period_s": period_f, **config_to_dict(res.config)}
+    if f != 1.0:
+        table = scale_controller_table(table, 1.0 / f)
+    return {"controller": table, "cost_s": res.cost, "feasible": res.feasible, "wall_s": time.monotonic() - t0}
+
+
+def _tune_step(cell: BenchCell) -> float:
+    """The step the cell's PID is tuned for: the cell's largest step (the river: 90°)."""
+    return max(cell.steps_deg())
+
+
+def cell_pid_tables(
+    out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False
+) -> dict[str, dict[str, Any]]:
+    """The ``pid-cell`` controller table of every (ship, step), keyed ``"ship:step"`` (cached in ``out/tuned``)."""
+    folder = out / "tuned"
+    folder.mkdir(parents=True, exist_ok=True)
+
+    def lookup(item):
+        e = _read_json(folder / f"{item[0].name}-{item[1]:g}.json")
+        ok = isinstance(e, dict) and e.get("key") == _key(_tune_key(*item))
+        return e["controller"] if ok and isinstance(e.get("controller"), dict) else None
+
+    def store(item, res):
+        doc = {"key": _key(_tune_key(*item)), "ship": item[0].name, "step_deg": item[1], **res}
+        name = f"{item[0].name}-{item[1]:g}.json"
+        atomic_write_text(folder / name, json.dumps(json_clean(doc, True), indent=1) + "\n")
+        return res["controller"]
+
+    hulls = {c.ship: c.hull for c in cells}
+    need = [(hulls[n], s) for n, s in sorted({(c.ship, _tune_step(c)) for c in cells})]
+    what = f"tuning pid-cell for {{n}} ship × step case(s) (cached in {folder})"
+    got = _cached(need, lookup, _tune_one, store, what, workers, quiet)
+    return {f"{hull.name}:{step:g}": v for (hull, step), v in got.items()}
+
+
+# ---------------------------------------------------------------------------------------------
+# the plan and the run
+# ---------------------------------------------------------------------------------------------
+
+
+def _label(spec: str) -> str:
+    """A controller's name on the leaderboard.
+
+    The name in its table (a preset's, a file's, ``callable:FN``, ``sb3:STEM``), else the file name
+    without extension.
+    """
+    if spec == "pid-cell":
+        return spec
+    table = RunSpec.create(spec, rudder=BENCH_RUDDER).to_dict()["controller"]
+    name = table.get("name") if isinstance(table, dict) else None
+    return name if isinstance(name, str) and name else Path(spec).stem
+
+
+def benchmark_plan(
+    cells: list[BenchCell], controllers: tuple[str, ...], seeds: int, pid_tables: dict[str, dict[str, Any]]
+) -> SweepPlan:
+    """One grid point per (controller, cell), ``seeds`` seeds each."""
+    points = []
+    labels = [_label(c) for c in controllers]
+    if len(set(labels)) != len(labels):
+        raise ConfigError("--controllers", ",".join(controllers), "two controllers have the same name")
+    for ctrl, label in zip(controllers, labels, strict=True):
+        for cell in cells:
+            table: Any = ctrl
+            if ctrl == "pid-cell":
+                table = pid_tables[f"{cell.ship}:{_tune_step(cell):g}"]
+            spec = cell.spec(table)
+            params = {"controller": label, "ship": cell.ship, "manoeuvre": cell.manoeuvre}
+            points.append(SweepPoint(len(points), params, spec))
+    return SweepPlan("benchmark", tuple(range(seeds)), tuple(points), ("controller", "ship", "manoeuvre"), BAND)
+
+
+def parse_controllers(text: str | None) -> tuple[str, ...]:
+    """``--controllers a,b,c`` (default :data:`DEFAULT_CONTROLLERS`); each is checked by building it."""
+    if text is None:
+        return DEFAULT_CONTROLLERS
+    items = [t.strip() for t in text.split(",")]
+    if not items or any(not t for t in items):
+        raise ConfigError("--controllers", text, "must be a comma-separated list of controller names or files")
+    for t in items:
+        if t != "pid-cell":
+            RunSpec.create(t, rudder=BENCH_RUDDER)  # a clear error here, not in a worker
+    return tuple(dict.fromkeys(items))
+
+
+def benchmark(
+    out: str | Path,
+    *,
+    controllers: tuple[str, ...] = DEFAULT_CONTROLLERS,
+    quick: bool = False,
+    seeds: int | None = None,
+    workers: int = 1,
+    dask: str | None = None,
+    engine: str = "compiled",
+    quiet: bool = False,
+    cells: list[BenchCell] | None = None,
+    ships: list[BenchShip] | None = None,
+) -> dict[str, Any]:
+    """Run the benchmark into ``out`` and write the leaderboard; return a summary (files, timings).
+
+    ``cells`` replaces the default cells (:func:`default_cells`), e.g. for a study of one ship;
+    ``ships`` (:func:`parse_ships`) replaces the fleet, every manoeuvre on each.
+    """
+    from ..report.leaderboard import write_leaderboard
+    from .sweep import run_sweep
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    n = seeds if seeds is not None else (QUICK_SEEDS if quick else SEEDS)
+    cells = list(cells) if cells is not None else default_cells(quick, ships)
+    bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
+    t_bounds = time.monotonic() - t0
+    tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet) if "pid-cell" in controllers else {}
+    t_tune = time.monotonic() - t0 - t_bounds
+    plan = benchmark_plan(cells, controllers, n, tables)
+    s = run_sweep(plan, out, engine=engine, workers=workers, dask=dask, quiet=quiet)
+    keys = {spec.key(): p for p, spec in plan.runs()}
+    with RunStore(out / "runs.sqlite", create=False) as store:
+        stored = [r for r in store.runs(keys) if r["run_key"] in keys]
+    files = write_leaderboard(out, plan, stored, bounds, cells)
+    elapsed = time.monotonic() - t0
+    summary = {
+        "quick": quick,
+        "seeds": n,
+        "cells": len(cells),
+        "controllers": list(controllers),
+        "runs": s["runs"],
+        "ran": s["ran"],
+        "elapsed_s": elapsed,
+        "bounds_s": t_bounds,
+        "tune_s": t_tune,
+        "runs_s": s["elapsed_s"],
+        "files": ["runs.sqlite", "bounds.json", *files],
+    }
+    atomic_write_text(out / "summary.json", json.dumps(json_clean(summary, True), indent=2) + "\n")
+    return summary

@@ -1,0 +1,186 @@
+"""adpilot benchmark: the cells, the cached bounds and tunes, the leaderboard's numbers, resume, errors."""
+
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from adpilot import benchmark as bm
+from adpilot.cli import main
+from adpilot.experiments.benchmark import MANOEUVRES, BenchCell, bench_bounds, benchmark, default_cells
+from adpilot.experiments.bound import min_time_settle_in_band
+from adpilot.metrics import leg_metrics
+from adpilot.plant.ship import ShipModel
+from adpilot.plant.ship.fleet import FLEET
+from adpilot.sim import RunSpec, run
+from tests.procs import kill_once_stored, stored
+
+
+def test_the_cells_are_every_ship_times_every_manoeuvre():
+    cells = default_cells()
+    assert len(cells) == len(FLEET) * len(MANOEUVRES) == 72
+    river = BenchCell("paper", "river-port")
+    assert river.steps_deg() == [90.0, 90.0, 90.0] and river.windows_s() == [200.0, 200.0, 200.0]
+    assert BenchCell("slow", "port-10").steps_deg() == [10.0]
+    assert [c.name for c in default_cells(quick=True)][:2] == ["paper/stbd-10", "paper/port-90"]
+
+
+def test_bounds_are_computed_once_and_a_damaged_cache_is_rebuilt(tmp_path, monkeypatch):
+    cells = [BenchCell("paper", "stbd-30"), BenchCell("paper", "port-30")]
+    b = bench_bounds(tmp_path, cells, quiet=True)
+    assert list(b) == ["paper:30"]  # one LP for both directions
+    assert b["paper:30"] == pytest.approx(32.4, abs=0.3)  # docs/baselines.md-style value for 30°
+
+    def boom(item):
+        raise AssertionError("recomputed")
+
+    monkeypatch.setattr(bm, "_compute_bound", boom)
+    assert bench_bounds(tmp_path, cells, quiet=True) == b
+    (tmp_path / "bounds.json").write_text("{not json")
+    monkeypatch.undo()
+    assert bench_bounds(tmp_path, cells, quiet=True) == b
+
+
+def test_the_per_cell_pid_is_tuned_once_and_is_feasible(tmp_path, monkeypatch):
+    cells = [BenchCell("fast", "stbd-30")]
+    tables = bm.cell_pid_tables(tmp_path, cells, quiet=True)
+    doc = json.loads((tmp_path / "tuned" / "fast-30.json").read_text())
+    assert doc["feasible"] and tables["fast:30"]["type"] == "pid"
+    monkeypatch.setattr(bm, "_tune_one", lambda item: (_ for _ in ()).throw(AssertionError("retuned")))
+    assert bm.cell_pid_tables(tmp_path, cells, quiet=True) == tables
+
+
+def _leaderboard(out):
+    with (out / "leaderboard.csv").open() as f:
+        return {(r["controller"], r["cell"]): r for r in csv.DictReader(f)}
+
+
+def test_leaderboard_numbers_match_an_independent_computation(tmp_path):
+    cell = BenchCell("paper", "stbd-30")
+    ctrls = ("mpc", "callable:tests.helpers.policies:pd")
+    benchmark(tmp_path, controllers=ctrls, cells=[cell], seeds=1, workers=1, quiet=True)
+    rows = _leaderboard(tmp_path)
+    ship = ShipModel()
+    bound = min_time_settle_in_band(ship.A, ship.B, 0.0, math.radians(30), math.radians(35), math.radians(7)).time_s
+    spec = RunSpec.create("mpc", scenario=cell.scenario, rudder="fast", dt_s=0.05, seed=0)
+    m = leg_metrics(run(spec, "python"))[0]
+    r = rows[("mpc", "paper/stbd-30")]
+    assert float(r["bound_s"]) == pytest.approx(bound)
+    assert float(r["settling_ratio_median"]) == pytest.approx(m["settling_time_s"] / bound)
+    assert float(r["overshoot_pct_median"]) == pytest.approx(m["overshoot_cmd_pct"])
+    assert ("callable:pd", "paper/stbd-30") in rows  # a plain callable on the leaderboard
+    md = (tmp_path / "leaderboard.md").read_text()
+    assert "`mpc`" in md and "`callable:pd`" in md
+    assert (tmp_path / "heatmap.png").stat().st_size > 10_000
+    lines = {r["controller"]: r for r in csv.DictReader((tmp_path / "controllers.csv").open())}
+    assert float(lines["mpc"]["geomean_ratio"]) == pytest.approx(m["settling_time_s"] / bound)
+
+
+def test_an_sb3_model_appears_on_the_leaderboard(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3 import SAC
+
+    import adpilot.envs  # noqa: F401
+
+    model = SAC("MlpPolicy", gym.make("adpilot/HeadingControl-v1"), seed=0, device="cpu", learning_starts=10)
+    model.learn(total_timesteps=20)
+    model.save(tmp_path / "agent.zip")
+    out = tmp_path / "bench"
+    code = main(
+        [
+            "benchmark",
+            "--out",
+            str(out),
+            "--controllers",
+            f"pid-tuned,sb3:{tmp_path / 'agent.zip'}",
+            "--quick",
+            "--seeds",
+            "1",
+            "--workers",
+            "1",
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    with (out / "controllers.csv").open() as f:
+        names = [r["controller"] for r in csv.DictReader(f)]
+    assert sorted(names) == ["pid-tuned", "sb3:agent"]
+
+
+@pytest.mark.parametrize(
+    "value, msg",
+    [("nope", "unknown controller"), ("mpc,,pid-tuned", "comma-separated"), ("mpc,mpc.toml", "")],
+)
+def test_bad_controller_lists_exit_2_with_one_line(tmp_path, capsys, value, msg):
+    code = main(["benchmark", "--out", str(tmp_path / "o"), "--controllers", value, "--quick", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("adpilot: error:") and err.count("\n") == 1 and msg in err
+
+
+def test_killed_benchmark_resumes_and_stores_every_run_once(tmp_path):
+    out = tmp_path / "b"
+    cmd = [
+        sys.executable,
+        "-m",
+        "adpilot",
+        "benchmark",
+        "--out",
+        str(out),
+        "--quick",
+        "--controllers",
+        "mpc",
+        "--workers",
+        "1",
+        "--quiet",
+    ]
+    partial = kill_once_stored(cmd, out / "runs.sqlite", 3)
+    assert 3 <= partial < 12
+    done = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert stored(out / "runs.sqlite") == 12 and f"{partial} stored, {12 - partial} to run" in done.stderr
+    assert (out / "leaderboard.md").exists()
+
+
+def test_leaderboard_aggregates_by_hand(tmp_path):
+    # synthetic stored runs: no simulation, every number checked by hand
+    from types import SimpleNamespace
+
+    from adpilot.report.leaderboard import cell_rows, controller_lines, write_leaderboard
+
+    cells = [BenchCell("paper", "stbd-10"), BenchCell("paper", "river-stbd")]
+    bounds = {"paper:10": 20.0, "paper:90": 60.0}
+    pts = [SimpleNamespace(params={"controller": "x", "ship": "paper", "manoeuvre": c.manoeuvre}) for c in cells]
+    plan = SimpleNamespace(points=pts, seeds=(0, 1, 2))
+
+    def leg(st, os_=1.0):
+        return {"settling_time_s": st, "overshoot_cmd_pct": os_, "iae_rad_s": 1.0, "rudder_travel_deg": 10.0}
+
+    def r(man, legs, status="ok"):
+        return {"params": {"controller": "x", "ship": "paper", "manoeuvre": man}, "legs": legs, "status": status}
+
+    stored = [
+        r("stbd-10", [leg(22.0)]),
+        r("stbd-10", [leg(24.0, 7.0)]),
+        r("stbd-10", [leg(30.0)], status="diverged"),
+        r("river-stbd", [leg(70.0), leg(math.nan), leg(60.0)]),
+        r("river-stbd", [leg(70.0), leg(80.0), leg(math.nan)]),
+        r("river-stbd", [leg(66.0), leg(66.0), leg(66.0)]),
+    ]
+    rows = cell_rows(plan, stored, bounds, cells)
+    a, b = rows
+    assert a["settling_ratio_median"] == pytest.approx(1.2)  # median of 1.1, 1.2, ∞ (diverged)
+    assert a["overshoot_pct_median"] == pytest.approx(4.0)  # median of 1, 7 (the diverged run has none)
+    assert a["settled_share"] == pytest.approx(2 / 3)
+    assert math.isinf(b["settling_ratio_median"]) and not b["settled"]  # two of three never settle
+    line = controller_lines(rows)[0]
+    # the unsettled river cell counts as Σ windows / Σ bounds = 600 / 180
+    assert line["geomean_ratio"] == pytest.approx(math.sqrt(1.2 * 600 / 180))
+    assert math.isinf(line["worst_ratio"]) and line["worst_cell"] == "paper/river-stbd" and line["good_share"] == 0.5
+    write_leaderboard(tmp_path, plan, stored, bounds, cells)
+    csv_rows = _leaderboard(tmp_path)
+    assert csv_rows[("x", "paper/river-stbd")]["settling_ratio_median"] == "inf"
+    assert "∞" in (tmp_path / "leaderboard.md").read_text()

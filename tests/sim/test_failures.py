@@ -1,0 +1,130 @@
+"""Never a silent failure: runs that leave the physical range, controllers that cannot act (both engines)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from adpilot.control import mpc as mpc_mod
+from adpilot.metrics import leg_metrics
+from adpilot.sim import RunSpec, run
+from adpilot.sim.plant import LOST_HEADING_RAD, MAX_YAW_RATE_PRIME, leg_target, range_code, state_limits
+
+
+def test_range_code_and_leg_target():
+    assert leg_target(0.0, math.radians(350.0)) == pytest.approx(math.radians(-10.0))
+    assert leg_target(4 * math.pi, 0.1) == pytest.approx(4 * math.pi + 0.1)
+    psi_lim, r_lim = state_limits(180.0, 9.0)
+    assert psi_lim == LOST_HEADING_RAD and r_lim == pytest.approx(MAX_YAW_RATE_PRIME * 9.0 / 180.0)
+    assert range_code(0.0, 0.0, 0.0, 0.0, psi_lim, r_lim) == 0
+    assert range_code(math.nan, 0.0, 0.0, 0.0, psi_lim, r_lim) == 1
+    assert range_code(0.0, 0.0, 2 * math.pi + 0.01, 0.0, psi_lim, r_lim) == 3
+    assert range_code(0.0, -1.01 * r_lim, 0.0, 0.0, psi_lim, r_lim) == 4
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_a_run_that_loses_the_heading_ends_diverged(engine):
+    # the paper-tuned PID rescaled to the unstable 6 m USV: it cannot hold a 90° turn with this rudder
+    spec = RunSpec.create(
+        "pid-tuned",
+        scenario={"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 90.0}]},
+        ship="usv-6",
+        rudder="small-craft",
+        dt_s=0.05,
+        time_scale="ship",
+    )
+    res = run(spec, engine)
+    assert len(res.events) == 1 and "lost the heading" in res.events[0] and res.events[0].endswith("run stopped")
+    assert res.t[-1] < 60.0
+    k = res.heading.size - 1
+    assert abs(res.heading[k] - leg_target(0.0, math.pi / 2)) > LOST_HEADING_RAD
+    legs = leg_metrics(res)
+    assert math.isnan(legs[0]["settling_time_s"]) and "lost the heading" in legs[0]["reasons"]["settling_time_s"]
+
+
+def test_both_engines_stop_at_the_same_step_with_the_same_words():
+    spec = RunSpec.create(
+        "pid-tuned",
+        scenario={"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 90.0}]},
+        ship="usv-6",
+        rudder="small-craft",
+        dt_s=0.05,
+        time_scale="ship",
+    )
+    a, b = run(spec, "compiled"), run(spec, "python")
+    assert a.events == b.events
+    np.testing.assert_allclose(a.heading, b.heading, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_a_ship_turning_in_circles_is_caught(engine):
+    spec = RunSpec.create("callable:tests.helpers.policies:hard_over", scenario="turn-90-long", rudder="fast", dt_s=0.05)
+    res = run(spec, engine)
+    assert len(res.events) == 1 and "lost the heading" in res.events[0], res.events
+    assert res.t[-1] < 100.0
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_non_finite_commands_go_to_midships_and_are_counted(engine):
+    spec = RunSpec.create(
+        "callable:tests.helpers.policies:nan_near_target", scenario="turn-90-long", rudder="fast", dt_s=0.05
+    )
+    res = run(spec, engine)  # a policy has no kernel: both engines run the reference loop
+    fails = [e for e in res.events if e.startswith("controller-failure")]
+    assert len(fails) == 1 and "non-finite rudder command; rudder to midships" in fails[0]
+    n_failed = int(fails[0].split(" in ")[-1].split(" of ")[0])
+    assert n_failed > 10
+    assert np.all(np.isfinite(res.rudder_cmd))
+    # once it failed the command is midships: the last commands are 0
+    assert res.rudder_cmd[-1] == 0.0
+    assert "controller-failure" in leg_metrics(res)[0]["reasons"]["all"]
+
+
+def test_kernel_and_reference_count_non_finite_actor_outputs_alike():
+    spec = RunSpec.create("adhdp-frozen", scenario="turn-90-long", rudder="fast", dt_s=0.05)
+    outs = []
+    for engine in ("compiled", "python"):
+        from adpilot.sim.engine import simulate_with
+
+        c = spec.build_controller()
+        c.reset(np.random.default_rng(0))
+        c.agent.actor["W0"][:] = np.nan  # a network that cannot act (load_state_dict refuses it)
+        res = simulate_with(engine)(
+            c, spec.scenario, ship=spec.plant(), rudder=spec.rudder, dt=spec.dt_s, seed=0, reset_controller=False
+        )
+        outs.append(res)
+    assert outs[0].events == outs[1].events
+    assert outs[0].events and outs[0].events[0].startswith("controller-failure at t = 0.000 s")
+    np.testing.assert_array_equal(outs[0].rudder_cmd, outs[1].rudder_cmd)
+
+
+def test_a_failed_qp_is_recorded_and_the_rudder_goes_to_midships(monkeypatch):
+    import adpilot.control.qp as qp
+
+    real = qp.solve_qp
+    calls = {"n": 0}
+
+    def flaky(*a, **kw):
+        calls["n"] += 1
+        x, status, it = real(*a, **kw)
+        return (x, "numerical-failure", it) if 100 <= calls["n"] < 110 else (x, status, it)
+
+    monkeypatch.setattr(qp, "solve_qp", flaky)
+    spec = RunSpec.create("mpc", scenario="turn-90-long", rudder="fast", dt_s=0.05)
+    res = run(spec, "python")
+    fails = [e for e in res.events if e.startswith("controller-failure")]
+    assert len(fails) == 1
+    assert "MPC QP failed (numerical-failure); rudder to midships in 10 of 600 control periods" in fails[0]
+    assert fails[0].startswith("controller-failure at t = 49.500 s")
+    assert np.all(res.rudder_cmd[990:1000] == 0.0)
+    assert mpc_mod.MPCController is not None
+
+
+def test_mpc_counts_its_solver_statuses():
+    spec = RunSpec.create("mpc", scenario="turn-90-long", rudder="fast", dt_s=0.05)
+    c = spec.build_controller()
+    from adpilot.sim.reference import simulate
+
+    simulate(c, spec.scenario, ship=spec.plant(), rudder=spec.rudder, dt=spec.dt_s, seed=0)
+    assert sum(c.qp_status_counts.values()) == 600
+    assert c.qp_status_counts.get("numerical-failure", 0) == 0
