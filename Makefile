@@ -44,8 +44,10 @@ learning: $(VENV)/.dev
 	$(BIN)/adpilot learning --out $(OUT)-learning/ablation --ablation --seeds 2 --episodes 80 --eval-every 20
 	$(BIN)/adpilot adapt --out $(OUT)-learning/adapt --controllers on=adhdp-trained,frozen=frozen:adhdp-trained,pid=pid-tuned,mpc=mpc-adaptive
 
+# the suite on every core (pytest-xdist; TEST_WORKERS=1 runs it in one process)
+TEST_WORKERS ?= auto
 test: $(VENV)/.dev
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS)
 
 lint: $(VENV)/.dev
 	$(BIN)/ruff check .

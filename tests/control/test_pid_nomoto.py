@@ -74,11 +74,11 @@ def test_no_lost_heading_on_any_hull_of_the_fleet():
 
 
 def test_bad_design_options_are_refused():
-    with pytest.raises(ConfigError, match="controller.zeta"):
+    with pytest.raises(ConfigError, match=r"controller\.zeta"):
         NomotoPIDConfig(zeta=0.0)
-    with pytest.raises(ConfigError, match="controller.bandwidth_radps"):
+    with pytest.raises(ConfigError, match=r"controller\.bandwidth_radps"):
         NomotoPIDConfig(bandwidth_radps=math.inf)
-    with pytest.raises(ConfigError, match="controller.switching_factor"):
+    with pytest.raises(ConfigError, match=r"controller\.switching_factor"):
         RunSpec.create({"type": "pid-nomoto", "switching_factor": -1.0})
     with pytest.raises(ConfigError, match="unknown"):
         RunSpec.create({"type": "pid-nomoto", "kp": 3.0})

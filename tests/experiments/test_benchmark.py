@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
-from adpilot import benchmark as bm
 from adpilot.cli import main
+from adpilot.experiments import benchmark as bm
 from adpilot.experiments.benchmark import MANOEUVRES, BenchCell, bench_bounds, benchmark, default_cells
 from adpilot.experiments.bound import min_time_settle_in_band
 from adpilot.metrics import leg_metrics
@@ -21,11 +21,69 @@ from tests.procs import kill_once_stored, stored
 
 def test_the_cells_are_every_ship_times_every_manoeuvre():
     cells = default_cells()
-    assert len(cells) == len(FLEET) * len(MANOEUVRES) == 72
+    assert len(cells) == len(FLEET) * len(MANOEUVRES) == 104
     river = BenchCell("paper", "river-port")
     assert river.steps_deg() == [90.0, 90.0, 90.0] and river.windows_s() == [200.0, 200.0, 200.0]
     assert BenchCell("slow", "port-10").steps_deg() == [10.0]
     assert [c.name for c in default_cells(quick=True)][:2] == ["paper/stbd-10", "paper/port-90"]
+    # a hull of the scale fleet runs in its own time: windows × (L/U)/20 s
+    usv = BenchCell("usv-6", "river-port")
+    assert usv.windows_s() == pytest.approx([200.0 * 0.12] * 3)
+    assert usv.hull.rudder == "small-craft" and usv.hull.time_scale == "ship"
+    spec = usv.spec("mpc")
+    assert spec.dt_s == pytest.approx(0.05 * 0.12) and spec.controller["horizon_s"] == pytest.approx(18.0)
+
+
+def test_ships_from_files_get_their_own_time_and_rudder_class(tmp_path):
+    big = tmp_path / "vlcc.toml"
+    p = FLEET["kvlcc2"]
+    big.write_text(
+        "[ship]\n" + "\n".join(f"{k} = {v!r}" for k, v in p.to_dict().items() if k not in ("xg_m",)) + "\n"
+    )
+    ships = bm.parse_ships(f"paper,{big}")
+    assert [s.name for s in ships] == ["paper", "vlcc"]
+    assert ships[0].rudder == "fast" and ships[0].time_scale == "as-given" and ships[0].size_class == "medium"
+    assert ships[1].rudder == "solas" and ships[1].time_scale == "ship" and ships[1].size_class == "large"
+    assert bm.parse_ships("usv-6", rudder="fast")[0].rudder == "fast"
+    from adpilot.errors import ConfigError
+
+    for bad, msg in (("nope", "unknown ship"), ("paper,,fast", "comma-separated"), ("paper,paper", "")):
+        if bad == "paper,paper":
+            assert len(bm.parse_ships(bad)) == 1  # duplicates collapse
+            continue
+        with pytest.raises(ConfigError, match=msg):
+            bm.parse_ships(bad)
+    with pytest.raises(ConfigError, match="--rudder"):
+        bm.parse_ships("paper", rudder="quick")
+
+
+def test_leaderboard_counts_failed_and_diverged_runs_and_groups_size_classes(tmp_path):
+    from adpilot.report.leaderboard import cell_rows, controller_lines
+
+    cells = [BenchCell("paper", "stbd-10"), BenchCell("usv-6", "stbd-10")]
+    plan = bm.benchmark_plan(cells, ("pid-tuned",), 3, {})
+    legs = [{"settling_time_s": 30.0, "overshoot_cmd_pct": 1.0, "iae_rad_s": 1.0, "rudder_travel_deg": 10.0}]
+    runs = [
+        {"params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"}, "status": "ok", "legs": legs,
+         "events": []},
+        {"params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"}, "status": "ok", "legs": legs,
+         "events": ["controller-failure at t = 1.000 s: MPC QP failed (in 1 of 600 control periods)"]},
+        {"params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"}, "status": "failed",
+         "legs": [], "events": []},
+    ] + [
+        {"params": {"controller": "pid-tuned", "ship": "usv-6", "manoeuvre": "stbd-10"}, "status": "diverged",
+         "legs": legs, "events": ["diverged at t = 2.000 s: lost the heading"]}
+    ] * 3
+    bounds = {"paper:10": 20.0, "usv-6:10": 3.0}
+    rows = cell_rows(plan, runs, bounds, cells)
+    paper, usv = rows
+    assert (paper["runs_failed"], paper["runs_diverged"], paper["runs_controller_failure"]) == (1, 0, 1)
+    assert paper["settling_ratio_median"] == pytest.approx(1.5) and paper["_outcome"] == ""
+    assert usv["runs_diverged"] == 3 and usv["_outcome"] == "diverged" and math.isinf(usv["settling_ratio_median"])
+    (line,) = controller_lines(rows)
+    assert (line["runs"], line["runs_failed"], line["runs_diverged"], line["runs_controller_failure"]) == (6, 1, 3, 1)
+    (small,) = controller_lines(rows, "small")
+    assert small["cells"] == 1 and small["worst_cell"] == "usv-6/stbd-10"
 
 
 def test_bounds_are_computed_once_and_a_damaged_cache_is_rebuilt(tmp_path, monkeypatch):
@@ -75,7 +133,8 @@ def test_leaderboard_numbers_match_an_independent_computation(tmp_path):
     md = (tmp_path / "leaderboard.md").read_text()
     assert "`mpc`" in md and "`callable:pd`" in md
     assert (tmp_path / "heatmap.png").stat().st_size > 10_000
-    lines = {r["controller"]: r for r in csv.DictReader((tmp_path / "controllers.csv").open())}
+    with (tmp_path / "controllers.csv").open() as f:
+        lines = {r["controller"]: r for r in csv.DictReader(f) if r["size_class"] == "all"}
     assert float(lines["mpc"]["geomean_ratio"]) == pytest.approx(m["settling_time_s"] / bound)
 
 
@@ -107,8 +166,9 @@ def test_an_sb3_model_appears_on_the_leaderboard(tmp_path):
     )
     assert code == 0
     with (out / "controllers.csv").open() as f:
-        names = [r["controller"] for r in csv.DictReader(f)]
-    assert sorted(names) == ["pid-tuned", "sb3:agent"]
+        rows = list(csv.DictReader(f))
+    assert sorted(r["controller"] for r in rows if r["size_class"] == "all") == ["pid-tuned", "sb3:agent"]
+    assert {r["size_class"] for r in rows} == {"all", "small", "medium"}  # the quick fleet has the 6 m USV
 
 
 @pytest.mark.parametrize(

@@ -58,7 +58,8 @@ def test_both_engines_stop_at_the_same_step_with_the_same_words():
 
 @pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_a_ship_turning_in_circles_is_caught(engine):
-    spec = RunSpec.create("callable:tests.helpers.policies:hard_over", scenario="turn-90-long", rudder="fast", dt_s=0.05)
+    hard = "callable:tests.helpers.policies:hard_over"
+    spec = RunSpec.create(hard, scenario="turn-90-long", rudder="fast", dt_s=0.05)
     res = run(spec, engine)
     assert len(res.events) == 1 and "lost the heading" in res.events[0], res.events
     assert res.t[-1] < 100.0
@@ -71,8 +72,8 @@ def test_non_finite_commands_go_to_midships_and_are_counted(engine):
     )
     res = run(spec, engine)  # a policy has no kernel: both engines run the reference loop
     fails = [e for e in res.events if e.startswith("controller-failure")]
-    assert len(fails) == 1 and "non-finite rudder command; rudder to midships" in fails[0]
-    n_failed = int(fails[0].split(" in ")[-1].split(" of ")[0])
+    assert len(fails) == 1 and "non-finite rudder command: rudder to midships (in " in fails[0]
+    n_failed = int(fails[0].split("(in ")[-1].split(" of ")[0])
     assert n_failed > 10
     assert np.all(np.isfinite(res.rudder_cmd))
     # once it failed the command is midships: the last commands are 0
@@ -98,7 +99,7 @@ def test_kernel_and_reference_count_non_finite_actor_outputs_alike():
     np.testing.assert_array_equal(outs[0].rudder_cmd, outs[1].rudder_cmd)
 
 
-def test_a_failed_qp_is_recorded_and_the_rudder_goes_to_midships(monkeypatch):
+def test_a_failed_qp_is_recorded_and_the_rudder_is_held(monkeypatch):
     import adpilot.control.qp as qp
 
     real = qp.solve_qp
@@ -114,9 +115,11 @@ def test_a_failed_qp_is_recorded_and_the_rudder_goes_to_midships(monkeypatch):
     res = run(spec, "python")
     fails = [e for e in res.events if e.startswith("controller-failure")]
     assert len(fails) == 1
-    assert "MPC QP failed (numerical-failure); rudder to midships in 10 of 600 control periods" in fails[0]
+    assert "MPC QP failed (numerical-failure): rudder held at its present angle (in 10 of 600 control" in fails[0]
     assert fails[0].startswith("controller-failure at t = 49.500 s")
-    assert np.all(res.rudder_cmd[990:1000] == 0.0)
+    # held: over the failed periods the command is the rudder angle at the start of each period
+    k = [990 + 10 * i for i in range(10)]
+    np.testing.assert_array_equal(res.rudder_cmd[k], res.rudder[[j - 1 for j in k]])
     assert mpc_mod.MPCController is not None
 
 

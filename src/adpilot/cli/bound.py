@@ -97,7 +97,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``bound`` sub-command to ``sub``."""
     s = sub.add_parser("bound", help="time-optimal bounds (LP): first reach, reach and stop, settle in band")
     s.add_argument("--particulars", type=_path, metavar="FILE")
-    s.add_argument("--rudder", choices=["fast", "solas"], help="rudder preset (default fast)")
+    s.add_argument("--rudder", choices=["fast", "solas", "small-craft"], help="rudder preset (default fast)")
     s.add_argument("--max-angle-deg", type=float, help="explicit angle limit [deg]")
     s.add_argument("--max-rate-degps", type=float, help="explicit rate limit [deg/s] (inf for none)")
     s.add_argument("--from-deg", type=float, default=0.0)

@@ -95,9 +95,15 @@ def _count(hi: int):
 
 
 def _ship(path: str | None):
+    """The ship of ``--particulars``: a particulars file, or a fleet ship's name."""
     from ..plant.ship import ShipModel, load_particulars
+    from ..plant.ship.fleet import FLEET
 
-    return ShipModel(load_particulars(path)) if path is not None else ShipModel()
+    if path is None:
+        return ShipModel()
+    if path in FLEET:
+        return ShipModel(FLEET[path])
+    return ShipModel(load_particulars(path))
 
 
 def _rudder(name: str):
@@ -169,8 +175,9 @@ def _spec_from_args(args: argparse.Namespace):
         "ship": args.particulars if args.particulars is not None else "paper",
         "disturbance": args.disturbance,
         "seed": 0 if args.seed is None else args.seed,
-        "simulation": {"dt_s": args.dt},
+        "simulation": {"dt_s": args.dt, "time_scale": args.time_scale},
     }
+    args.flags["simulation.time_scale"] = "--time-scale"
     return RunSpec.from_dict(data, overrides)
 
 

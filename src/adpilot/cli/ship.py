@@ -16,8 +16,16 @@ __all__ = ["cmd_ship", "register"]
 
 def cmd_ship(args: argparse.Namespace) -> int:
     """``adpilot ship``: print the model."""
+    from ..plant.actuator import rudder_for_ship
+    from ..plant.ship.fleet import size_class
+    from ..plant.ship.timescale import time_scales
+
     model = _ship(args.particulars)
     s = model.summary()
+    ts = time_scales(model)
+    s["time_scales"] = ts.to_dict()
+    s["size_class"] = size_class(model.particulars.length_m)
+    s["rudder_class"] = rudder_for_ship(model.particulars.length_m, model.particulars.speed_mps)
     if args.json:
         from ..io import json_clean
 
@@ -48,6 +56,11 @@ def cmd_ship(args: argparse.Namespace) -> int:
     else:
         print("no steady turn: the hull is directionally unstable (T1 < 0), K is the gain of an unstable pole")
     print(f"sign convention: {s['sign_convention']}")
+    print(
+        f"time scales: L/U = {ts.ship_time_s:.4g} s (×{ts.factor:.4g} the paper's ship), fastest mode "
+        f"{ts.fastest_mode_s:.4g} s: dt <= {ts.max_dt_s:.4g} s, control period <= {ts.max_control_period_s:.4g} s; "
+        f"{s['size_class']} hull, rudder class {s['rudder_class']!r}"
+    )
     return 0
 
 

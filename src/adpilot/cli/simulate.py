@@ -46,11 +46,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--config", type=_path, metavar="FILE", help="a run's config.toml: rebuild and rerun that run")
     s.add_argument("--controller", type=_name, help="preset name or preset/saved-controller file")
     s.add_argument("--scenario", type=_name, help="scenario name or TOML file")
-    s.add_argument("--rudder", choices=["unlimited", "fast", "solas"])
+    s.add_argument("--rudder", choices=["unlimited", "fast", "solas", "small-craft"])
     s.add_argument("--seed", type=_nonneg_int, default=None, help="seed (default 0, or the --config file's)")
-    s.add_argument("--particulars", type=_path, metavar="FILE")
+    s.add_argument("--particulars", type=_path, metavar="FILE|NAME", help="particulars file, or a fleet ship's name")
     s.add_argument("--disturbance", default="default", help="disturbance preset: default | none")
     s.add_argument("--dt", type=float, default=0.01, help="integration step [s] (default 0.01)")
+    s.add_argument(
+        "--time-scale",
+        default="as-given",
+        metavar="as-given|ship",
+        help="ship: dt and the controller's times rescaled to the ship's own time (L/U)/20 s (docs/model.md)",
+    )
     s.add_argument("--control-period", type=float, help="control period [s], a multiple of --dt (default: preset)")
     s.add_argument("--max-angle-deg", type=float, help="override the rudder's angle limit [deg]")
     s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")

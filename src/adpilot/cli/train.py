@@ -89,7 +89,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--legs", type=_count(100), default=2, help="course changes per curriculum episode")
     s.add_argument("--leg-s", type=float, default=150.0, help="length of each curriculum leg [s]")
     s.add_argument("--dt", type=float, help="integration step [s] (default: the run default)")
-    s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
+    s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas", "small-craft"])
     s.add_argument("--episodes", type=_count(100_000), default=10)
     s.add_argument("--seed", type=_nonneg_int, default=0)
     s.add_argument("--particulars", type=_path, metavar="FILE")

@@ -141,7 +141,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``tune`` sub-command to ``sub``."""
     s = sub.add_parser("tune", help="tune PID gains (differential evolution) and write a preset")
     s.add_argument("--scenario", type=_name, required=True)
-    s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas"])
+    s.add_argument("--rudder", required=True, choices=["unlimited", "fast", "solas", "small-craft"])
     s.add_argument("--particulars", type=_path, metavar="FILE")
     s.add_argument("--objective", default="settling", choices=["itae", "iae", "settling", "weighted"])
     s.add_argument(

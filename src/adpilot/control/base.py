@@ -103,9 +103,11 @@ class Controller:
     """Base class: ``reset(rng)``, ``act(obs)``, ``learn(...)``, ``state_dict()``."""
 
     name: str = "controller"
-    #: Why the last ``act`` could not produce a valid command (a failed QP, ...), else None. The
-    #: engines read it after every ``act`` (:meth:`take_failure`), apply the safe action (rudder to
-    #: midships) instead of the command and record a ``controller-failure`` event.
+    #: Why the last ``act`` could not produce a valid command (a failed QP, ...), else None; ``act``
+    #: then returns its own documented safe action (the MPC holds the rudder) and says which in the
+    #: text. The engines read it after every ``act`` (:meth:`take_failure`) and record one
+    #: ``controller-failure`` event with the count; a non-finite command gets the engines' own safe
+    #: action, rudder to midships.
     failure: str | None = None
 
     def __init__(self, context: ControlContext) -> None:

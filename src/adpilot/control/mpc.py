@@ -430,9 +430,9 @@ class MPCController(Controller):
             self._inside = True
         move, status = qp.solve(z0, self._delta, self._side, self._limit, self._inside)
         self.qp_status_counts[status] = self.qp_status_counts.get(status, 0) + 1
-        if not math.isfinite(move):
-            self.failure = f"MPC QP failed ({status})"
-            return 0.0  # the engines apply the safe action (midships) for a failed act
+        if not math.isfinite(move):  # the safe action: hold the rudder where it is (a move of 0)
+            self.failure = f"MPC QP failed ({status}): rudder held at its present angle"
+            return self._delta
         return self._delta + move
 
     def config(self) -> dict:  # noqa: D102

@@ -154,11 +154,11 @@ def bench_ship(name: str, rudder: str | None = None) -> BenchShip:
         p = FLEET[name]
         if name in ORIGINAL_FLEET:
             return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given")
-        return BenchShip(name, p, rudder or rudder_for_ship(p.length_m), "ship")
+        return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship")
     if not (name.endswith(".toml") or Path(name).is_file()):
         raise ConfigError("--ships", name, f"unknown ship; allowed: {sorted(FLEET)} or a particulars .toml file")
     p = load_particulars(name)
-    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(p.length_m), "ship")
+    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship")
 
 
 def parse_ships(text: str | None, rudder: str | None = None) -> list[BenchShip]:
@@ -309,6 +309,7 @@ def _bound_key(hull: BenchShip, step_deg: float) -> dict[str, Any]:
     }
     if hull.factor != 1.0:  # the grid, tail and tolerance in the ship's time (keys of the others unchanged)
         key["time_factor"] = hull.factor
+        key["tail_start_s"] = BOUND_TAIL_S * hull.factor
     return key
 
 
@@ -329,7 +330,7 @@ def _compute_bound(item: tuple[BenchShip, float]) -> dict[str, Any]:
     t0 = time.monotonic()
     kw: dict[str, Any] = {}
     if f != 1.0:
-        kw = {"grid_s": BOUND_GRID_S * f, "t_max": 2000.0 * f, "tol": BOUND_TOL_S * f}
+        kw = {"grid_s": BOUND_GRID_S * f, "t_max": 2000.0 * f, "tol": BOUND_TOL_S * f, "tail_start_s": BOUND_TAIL_S * f}
     r = min_time_settle_in_band(
         m.A, m.B, 0.0, math.radians(step), lim.max_angle_rad, lim.max_rate_radps, band=BAND, **kw
     )

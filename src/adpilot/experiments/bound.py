@@ -290,18 +290,21 @@ def min_time_settle_in_band(
     grid_s=0.25,
     t_max=2000.0,
     tol=0.01,
+    tail_start_s=DEFAULT_TAIL_S,
 ) -> BoundResult:
     """Least time from which the heading can stay within ±band while the ship is brought to rest.
 
-    ``tail_s`` = None (default) chooses the tail automatically: starting from
-    :data:`DEFAULT_TAIL_S`, it is doubled until doubling it no longer lowers the bound by a grid
-    step (``result.tail_s``, ``result.tail_converged``). A number fixes the tail.
+    ``tail_s`` = None (default) chooses the tail automatically: starting from ``tail_start_s``
+    (:data:`DEFAULT_TAIL_S`; a ship run in its own time starts from it × (L/U)/20 s), it is doubled
+    until doubling it no longer lowers the bound by a grid step (``result.tail_s``,
+    ``result.tail_converged``). A number fixes the tail.
     """
     if not (0.0 < band < 1.0):
         raise ConfigError("band", band, "must be in (0, 1)")
     p = _problem(A, B, heading_from_rad, heading_to_rad, max_angle_rad, max_rate_radps, grid_s)
     if tail_s is None:
-        res, used, ok = p.settle_auto_tail(band, DEFAULT_TAIL_S, t_max, tol)
+        check_finite_positive("tail_start_s", tail_start_s)
+        res, used, ok = p.settle_auto_tail(band, float(tail_start_s), t_max, tol)
     else:
         check_finite_positive("tail_s", tail_s)
         res, used, ok = p.bisect("settle-in-band", band, tail_s, t_max, tol), float(tail_s), False

@@ -11,10 +11,11 @@ Presets (paper-reading.md §2), by craft class:
 name          max angle    max rate       what / source
 ============ ============ ============== ==================================================================
 unlimited     ∞            ∞              the paper (no real rudder)
-small-craft   35°          20 °/s         electric rudder servo of a small USV or workboat (< 24 m): hard
-                                          over to hard over (70°) in 3.5 s. Our choice: hobby and
-                                          industrial servos are faster still, leisure-boat hydraulic
-                                          drives slower (6–12 s hard over to hard over)
+small-craft   35°          40 °/s         electric rudder servo of a small USV or a fast craft: hard over to
+                                          hard over (70°) in 1.75 s. Our choice, in the range of the
+                                          electric servos of small USVs (hobby and industrial servos do
+                                          60° in 0.2–1 s); leisure-boat hydraulic drives are slower
+                                          (6–12 s hard over to hard over)
 fast          35°          7 °/s          a fast-acting steering gear of a mid-size ship (the benchmark's
                                           rudder since issue 9; 2–3× the SOLAS minimum, as two pumps give)
 solas         35°          2.32 °/s       SOLAS II-1 Reg. 29.3.2: 35° on one side to 30° on the other in
@@ -22,8 +23,11 @@ solas         35°          2.32 °/s       SOLAS II-1 Reg. 29.3.2: 35° on one 
 ============ ============ ============== ==================================================================
 
 Which fits which hull (:func:`rudder_for_ship`): ``small-craft`` below 24 m (the ISO small-craft
-limit of hull length), ``solas`` from 200 m (the steering gear of the largest ships is sized to
-the SOLAS minimum), ``fast`` between.
+limit of hull length) and for high-speed craft (Froude number U/√(gL) ≥ 0.4: planing and
+semi-planing hulls, whose ship time L/U is a few seconds); ``solas`` from 200 m (the steering gear
+of the largest ships is sized to the SOLAS minimum); ``fast`` between. The rule keeps the time to
+reverse the rudder at 0.25–0.9 ship times L/U on every hull of the fleet (the paper's ship with
+``fast``: 10 s / 20 s), so that no hull is steered by a rudder far slower than it answers.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ from ..config import exact_degrees
 from ..errors import ConfigError, check_nonnegative
 
 __all__ = [
+    "HIGH_SPEED_FROUDE",
     "LARGE_SHIP_LENGTH_M",
     "RUDDER_PRESETS",
     "SMALL_CRAFT_LENGTH_M",
@@ -108,8 +113,11 @@ RUDDER_PRESETS: dict[str, RudderLimits] = {
     "unlimited": RudderLimits(name="unlimited"),
     "fast": RudderLimits.from_deg(35.0, 7.0, name="fast"),
     "solas": RudderLimits.from_deg(35.0, 2.32, name="solas"),
-    "small-craft": RudderLimits.from_deg(35.0, 20.0, name="small-craft"),
+    "small-craft": RudderLimits.from_deg(35.0, 40.0, name="small-craft"),
 }
+
+#: Hulls at or above this Froude number U/√(gL) take the ``small-craft`` rudder (high-speed craft).
+HIGH_SPEED_FROUDE = 0.4
 
 #: Hulls shorter than this take the ``small-craft`` rudder [m] (ISO small craft: hull length ≤ 24 m).
 SMALL_CRAFT_LENGTH_M = 24.0
@@ -117,9 +125,9 @@ SMALL_CRAFT_LENGTH_M = 24.0
 LARGE_SHIP_LENGTH_M = 200.0
 
 
-def rudder_for_ship(length_m: float) -> str:
-    """The rudder preset that fits a hull of ``length_m`` (the module docstring's rule)."""
-    if length_m < SMALL_CRAFT_LENGTH_M:
+def rudder_for_ship(length_m: float, speed_mps: float = 0.0) -> str:
+    """The rudder preset that fits a hull of ``length_m`` sailing at ``speed_mps`` (the module docstring's rule)."""
+    if length_m < SMALL_CRAFT_LENGTH_M or speed_mps / math.sqrt(9.81 * length_m) >= HIGH_SPEED_FROUDE:
         return "small-craft"
     if length_m >= LARGE_SHIP_LENGTH_M:
         return "solas"

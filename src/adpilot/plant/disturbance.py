@@ -60,6 +60,22 @@ class WhiteNoise:
             return np.zeros((n, 3))
         return rng.standard_normal((n, 3)) * (self.sigma / math.sqrt(dt))
 
+    def time_scaled(self, factor: float, speed_ratio: float) -> WhiteNoise:
+        """The intensities with the same effect in ship time on a hull of time scale ``factor``.
+
+        In the prime system (v' = v/U, r' = rL/U, t' = tU/L) white noise of intensity σ (per √s) has
+        σ'_v = σ_v √(L/U)/U, σ'_r = σ_r (L/U)^{3/2}, σ'_ψ = σ_ψ √(L/U); keeping σ' gives
+        σ_v × (U/U₀)/√s, σ_r × s^{-3/2}, σ_ψ × s^{-1/2} with s = (L/U)/(L₀/U₀) = ``factor`` and
+        U/U₀ = ``speed_ratio`` (the paper's ship: L₀ = 180 m, U₀ = 9 m/s).
+        """
+        s = float(factor)
+        return WhiteNoise(
+            self.sway_mps_per_sqrt_s * speed_ratio / math.sqrt(s),
+            self.yaw_rate_radps_per_sqrt_s * s**-1.5,
+            self.heading_rad_per_sqrt_s / math.sqrt(s),
+            name=self.name if s == 1.0 and speed_ratio == 1.0 else f"{self.name}@ship-time",
+        )
+
     def to_dict(self) -> dict:
         """TOML-ready mapping."""
         return {

@@ -28,7 +28,7 @@ from ..plant.actuator import RudderLimits
 from ..plant.disturbance import WhiteNoise
 from ..plant.ship.model import ShipModel
 from .episode import build_result, prepare
-from .plant import failure_event, state_limits, stop_event
+from .plant import NON_FINITE, failure_event, state_limits, stop_event
 from .reference import loop_parts, run_config, simulate
 from .result import SimResult
 from .scenarios import Scenario
@@ -209,7 +209,7 @@ def simulate_compiled(
     if div_k >= 0 and (stop == 0 or div_k < n_run):
         events.append(f"diverged at t = {div_k * pre.dt:.3f} s")
     if info[1] > 0:
-        events.insert(0, failure_event(info[2] * pre.dt, "non-finite rudder command", int(info[1]), int(info[3])))
+        events.insert(0, failure_event(info[2] * pre.dt, NON_FINITE, int(info[1]), int(info[3])))
     if stop:
         events.append(stop_event(stop, n_run * pre.dt, X[n_run, 2], info[0], X[n_run, 1], r_lim))
     if config is None:

@@ -13,6 +13,7 @@ discretisation are one implementation.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Protocol, runtime_checkable
 
@@ -29,6 +30,7 @@ __all__ = [
     "MAX_SEED",
     "MAX_STEPS",
     "MAX_YAW_RATE_PRIME",
+    "NON_FINITE",
     "STOP_REASONS",
     "Plant",
     "check_run_size",
@@ -133,11 +135,27 @@ def setpoint_schedule(scenario: Scenario, dt: float, n: int) -> np.ndarray:
 
 
 def discretise(plant: Plant, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact ZOH of a linear plant: x⁺ = Φ x + Γ_δ δ + Γ_ω ω. Returns ``(Phi, Gamma_delta, Gamma_w)``."""
+    """Exact ZOH of a linear plant: x⁺ = Φ x + Γ_δ δ + Γ_ω ω. Returns ``(Phi, Gamma_delta, Gamma_w)``.
+
+    The matrix exponential is computed once per (A, B, dt) in a process (a sweep or a tuner runs the
+    same plant thousands of times); each call returns fresh copies.
+    """
     if plant.kind != "linear":
         raise ConfigError("plant.kind", plant.kind, "the zoh integrator needs a linear plant (use rk4)")
-    Phi, G = zoh_discretise(plant.A, np.column_stack([plant.B, np.eye(3)]), dt)  # type: ignore[attr-defined]
-    return Phi, np.ascontiguousarray(G[:, 0]), np.ascontiguousarray(G[:, 1:])
+    A = np.ascontiguousarray(plant.A, dtype=float)  # type: ignore[attr-defined]
+    B = np.ascontiguousarray(plant.B, dtype=float)  # type: ignore[attr-defined]
+    return tuple(x.copy() for x in _discretise_cached(A.tobytes(), B.tobytes(), float(dt)))  # type: ignore[return-value]
+
+
+@functools.lru_cache(maxsize=256)
+def _discretise_cached(a: bytes, b: bytes, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    A = np.frombuffer(a).reshape(3, 3)
+    B = np.frombuffer(b)
+    Phi, G = zoh_discretise(A, np.column_stack([B, np.eye(3)]), dt)
+    out = (np.ascontiguousarray(Phi), np.ascontiguousarray(G[:, 0]), np.ascontiguousarray(G[:, 1:]))
+    for x in out:
+        x.setflags(write=False)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -196,9 +214,10 @@ def stop_event(code: int, t: float, psi: float, target: float, r: float, r_limit
     )
 
 
+#: What the engines do when a controller returns a non-finite command.
+NON_FINITE = "non-finite rudder command: rudder to midships"
+
+
 def failure_event(t_first: float, reason: str, n_failed: int, n_periods: int) -> str:
-    """The event of a controller that could not act (its safe action: rudder to midships)."""
-    return (
-        f"controller-failure at t = {t_first:.3f} s: {reason}; rudder to midships in {n_failed} of "
-        f"{n_periods} control periods"
-    )
+    """The event of a controller that could not act in ``n_failed`` periods (``reason``: what, and the safe action)."""
+    return f"controller-failure at t = {t_first:.3f} s: {reason} (in {n_failed} of {n_periods} control periods)"

@@ -22,7 +22,16 @@ from ..plant.actuator import RUDDER_PRESETS, RudderLimits
 from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
 from ..plant.ship.model import ShipModel
 from .episode import Episode, build_result
-from .plant import check_seed, failure_event, leg_target, range_code, spawn_generators, state_limits, stop_event
+from .plant import (
+    NON_FINITE,
+    check_seed,
+    failure_event,
+    leg_target,
+    range_code,
+    spawn_generators,
+    state_limits,
+    stop_event,
+)
 from .result import SimResult
 from .scenarios import Scenario
 
@@ -167,14 +176,13 @@ def simulate(
                 events.append(f"diverged at t = {k * ep.dt:.3f} s")
         cmd = controller.act(obs)
         n_periods += 1
-        failure = controller.take_failure()
-        if failure is None and not isfinite(cmd):
-            failure = "non-finite rudder command"
-        if failure is not None:  # the documented safe action: rudder to midships
+        failure = controller.take_failure()  # the controller could not act; cmd is its own safe action
+        if not isfinite(cmd):
+            failure, cmd = NON_FINITE, 0.0  # the engines' safe action: rudder to midships
+        if failure is not None:
             if n_fail == 0:
                 k_fail, fail_reason = k, failure
             n_fail += 1
-            cmd = 0.0
         prev_obs = obs
         if callback is not None and callback(k, obs, cmd):
             events.append(f"stopped by callback at t = {k * ep.dt:.3f} s")

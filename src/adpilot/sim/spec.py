@@ -217,6 +217,21 @@ def _template(controller_json: str, ship: ShipParticulars, rudder: RudderLimits)
     return controller_from_mapping(ctrl, plant, rudder)
 
 
+def _check_scaled(dt: float, ctrl: dict[str, Any], factor: float) -> None:
+    """A rescaled dt or control period outside its range: say that it was derived, and from what."""
+    from ..control.registry import CONTROL_PERIOD_RANGE_S
+    from .plant import DT_RANGE_S
+
+    why = f"(time_scale = 'ship' multiplied the given value by (L/U)/20 s = {factor:.4g}; give smaller or larger"
+    lo, hi = DT_RANGE_S
+    if not lo <= dt <= hi:
+        raise ConfigError("simulation.dt_s", dt, f"must be in [{lo:g}, {hi:g}] s {why} dt_s)")
+    period = ctrl.get("control_period_s")
+    lo, hi = CONTROL_PERIOD_RANGE_S
+    if isinstance(period, (int, float)) and not lo <= period <= hi:
+        raise ConfigError("controller.control_period_s", period, f"must be in [{lo:g}, {hi:g}] s {why} periods)")
+
+
 # ---------------------------------------------------------------------------------------------
 # the specification
 # ---------------------------------------------------------------------------------------------
@@ -362,6 +377,8 @@ class RunSpec:
             factor = time_scale_factor(_plant(ship))
             ctrl = scale_controller_table(ctrl, factor)
             dt = float(dt) * factor
+            _check_scaled(dt, ctrl, factor)
+            dist = dist.time_scaled(factor, ship.speed_mps / PAPER_SHIP.speed_mps)
         return cls(
             controller_json=_json(ctrl),
             scenario=scenario,

@@ -49,7 +49,7 @@ def test_sampling_rule_refuses_coarse_steps_and_says_what_works():
 
 
 def test_run_spec_refuses_the_paper_period_on_a_small_usv():
-    with pytest.raises(ConfigError, match="control_period_s.*too coarse"):
+    with pytest.raises(ConfigError, match=r"control_period_s.*too coarse"):
         RunSpec.create("mpc", ship="usv-6", rudder="small-craft", dt_s=0.05)  # 0.5 s on a 0.82 s fast mode
     spec = RunSpec.create("mpc", ship="usv-6", rudder="small-craft", dt_s=0.05, time_scale="ship")
     assert spec.dt_s == pytest.approx(0.05 * 0.12)
