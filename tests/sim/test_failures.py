@@ -131,3 +131,16 @@ def test_mpc_counts_its_solver_statuses():
     simulate(c, spec.scenario, ship=spec.plant(), rudder=spec.rudder, dt=spec.dt_s, seed=0)
     assert sum(c.qp_status_counts.values()) == 600
     assert c.qp_status_counts.get("numerical-failure", 0) == 0
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_a_yaw_rate_beyond_any_hull_ends_the_run(engine):
+    # PID with an absurd gain and an unlimited rudder on the fast 40 m boat: the yaw rate leaves every
+    # physical range long before the heading has turned a full circle
+    table = {"type": "pid", "kp": 1e4, "kd": 0.0, "ki": 0.0, "control_period_s": 0.01, "name": "absurd"}
+    spec = RunSpec.create(table, scenario="turn-90", ship="patrol-40", rudder="unlimited", dt_s=0.01)
+    res = run(spec, engine)
+    assert len(res.events) == 1 and "yaw rate" in res.events[0] and "beyond any hull" in res.events[0]
+    r_lim = MAX_YAW_RATE_PRIME * 12.0 / 40.0
+    assert abs(res.yaw_rate[-1]) > r_lim
+    assert np.all(np.abs(res.yaw_rate[:-1]) <= r_lim * 1.5)

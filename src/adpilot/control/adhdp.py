@@ -28,6 +28,10 @@ clipping, weight normalisation, and the warm start of the actor. Divergence (non
 exploding Q or weights) is detected: learning stops, the last finite weights are kept, and the
 agent reports it (``diverged``), never silently.
 
+Why one module of ~950 lines: the agent's online and replay updates, the pure batch functions they
+call (critic and actor gradients, Adam, Polyak, n-step returns), the replay buffer and
+``state_dict`` share one state layout (the arrays a saved controller holds); they change together.
+
 Experience replay (``replay_size`` > 0, for training from random weights; all off by default, the
 paper's agent learns from the present transition only): transitions go into a ring buffer as
 n-step returns (``n_step``) of the utility divided by ``utility_scale``; every step

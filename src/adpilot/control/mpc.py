@@ -100,6 +100,13 @@ class MPCConfig:
         w_r on r² [s²/rad²].
     weight_rudder_rate : float
         w_Δ on Δ² (the rudder change per period) [1/rad²].
+    rudder_rate_weight : {"rate-limit", "absolute"}
+        ``"rate-limit"`` (default): w_Δ is given for the change per period that the benchmark's rudder
+        allows on the paper's ship (7 °/s × 0.5 s = 3.5°) and applied to this loop's own Δ_max =
+        δ̇_max T, i.e. the cost is w_Δ (Δ_ref/Δ_max)² Δ²: the same penalty on a move of the same share of
+        what the rudder can do. With the ``fast`` rudder at 0.5 s it is the absolute weight exactly; a
+        SOLAS rudder (2.32 °/s) on a tanker run in its own time (T = 1 s) gets 2.3×. Without a rate
+        limit, and with ``"absolute"``, w_Δ is used as it is.
     blocks : tuple of int
         Move-block lengths in periods; empty: :func:`default_blocks` for the horizon.
     model : {"known", "nominal", "nominal-scaled"}
@@ -135,6 +142,7 @@ class MPCConfig:
     weight_heading: float = 1.0
     weight_yaw_rate: float = 0.0
     weight_rudder_rate: float = 0.045
+    rudder_rate_weight: str = "rate-limit"
     blocks: tuple[int, ...] = field(default_factory=tuple)
     model: str = "known"
     adaptive: bool = False
@@ -144,7 +152,7 @@ class MPCConfig:
     max_covariance_trace: float = 100.0
     update_every: int = 4
     max_overshoot_pct: float = 1.0
-    max_overshoot_deg: float = 0.3
+    max_overshoot_deg: float = 0.15
     overshoot_penalty: float = 1000.0
 
     def __post_init__(self) -> None:
@@ -152,6 +160,10 @@ class MPCConfig:
         for f in ("weight_heading", "weight_yaw_rate", "weight_rudder_rate"):
             check_nonnegative(f"controller.{f}", getattr(self, f))
         check_finite_positive("controller.weight_heading", self.weight_heading)
+        if self.rudder_rate_weight not in ("rate-limit", "absolute"):
+            raise ConfigError(
+                "controller.rudder_rate_weight", self.rudder_rate_weight, "must be 'rate-limit' or 'absolute'"
+            )
         if self.model not in _MODELS:
             raise ConfigError("controller.model", self.model, f"must be one of {list(_MODELS)}")
         check_in_range("controller.forgetting", self.forgetting, 0.5, 1.0)
@@ -235,6 +247,10 @@ def rls_update(
     return theta, P
 
 
+#: The change of rudder per period the default rudder-rate weight was chosen with [rad]: the ``fast``
+#: rudder (7 °/s) over the 0.5 s period, on the paper's ship.
+_DU_REF = math.radians(7.0) * 0.5
+
 #: A heading-error limit that never binds [rad].
 _FAR = 100.0
 
@@ -258,6 +274,9 @@ class _QP:
         self.rows = (psi_row, r_row)
         self.cfg = cfg
         self.du = max_rate * T if math.isfinite(max_rate) else 1e6
+        self.weight_du = cfg.weight_rudder_rate
+        if cfg.rudder_rate_weight == "rate-limit" and math.isfinite(max_rate):
+            self.weight_du = cfg.weight_rudder_rate * (_DU_REF / self.du) ** 2
         self.amax = max_angle if math.isfinite(max_angle) else 1e6
         self._build(F, G)
 
@@ -284,7 +303,7 @@ class _QP:
         c = self.cfg
         w = self.blocks
         H = c.weight_heading * (Su[0].T * w) @ Su[0] + c.weight_yaw_rate * (Su[1].T * w) @ Su[1]
-        H += np.diag(c.weight_rudder_rate * w)
+        H += np.diag(self.weight_du * w)
         Q = c.weight_heading * (Su[0].T * w) @ Sz[0] + c.weight_yaw_rate * (Su[1].T * w) @ Sz[1]
         # variables y_j = δ_j − δ_0 (the rudder at block ends): Δ = Tm y, Tm = diag(1/ℓ) D
         nb = self.nb
@@ -318,11 +337,13 @@ class _QP:
 
         nb = self.nb
         free = self.Sz[0] @ z0
-        c_up, c_lo = (
-            (limit if side > 0 or (side and inside) else _FAR),
-            (limit if side < 0 or (side and inside) else _FAR),
-        )
-        h = np.concatenate([c_up - free, c_lo + free])
+        up = side > 0 or (side != 0 and inside)
+        lo = side < 0 or (side != 0 and inside)
+        # only the rows of a side that can bind: a limit of _FAR never does, and each row costs the
+        # solver a dense update per iteration (with no limit at all the QP has only bounds and the chain)
+        rows = [self.G[:nb]] * up + [self.G[nb:]] * lo
+        G = np.vstack(rows) if rows else np.zeros((0, self.nv))
+        h = np.concatenate([limit - free] * up + [limit + free] * lo) if rows else np.zeros(0)
         q = np.concatenate([self.Q2 @ z0, [self.cfg.overshoot_penalty * self.scale]])
         lb = np.full(self.nv, -self.amax - delta0)
         ub = np.full(self.nv, self.amax - delta0)
@@ -331,7 +352,7 @@ class _QP:
         # the solution does not change if the cost is scaled: scale it so that |q| = 1, which keeps the
         # solver's tolerances relative to the present error (near the set-point the cost is ~1e-4)
         kappa = 1.0 / max(float(np.max(np.abs(q[:nb]))), 1e-12)
-        x, status, _ = solve_qp(self.P * kappa, q * kappa, self.G, h, lb, ub, -rate, rate, tol=1e-12)
+        x, status, _ = solve_qp(self.P * kappa, q * kappa, G, h, lb, ub, -rate, rate, tol=1e-12)
         if status == "numerical-failure" or not np.all(np.isfinite(x)):
             return math.nan, status if status != "solved" else "non-finite solution"
         return float(np.clip(x[0] / self.blocks[0], -self.du, self.du)), status

@@ -1,7 +1,9 @@
 """``adpilot benchmark``: ships × manoeuvres × controllers, each cell against its time-optimal bound.
 
-The benchmark is data (:data:`MANOEUVRES`, :data:`adpilot.plant.ship.fleet.FLEET`, the ``fast`` rudder,
-the ``default`` disturbance, ``dt`` = 0.05 s) run as a predefined sweep (:func:`benchmark_plan`)
+The benchmark is data (:data:`MANOEUVRES`, :data:`adpilot.plant.ship.fleet.FLEET`, each ship's
+:class:`BenchShip` conditions: the ``fast`` rudder and the paper's times for the original nine, the
+rudder of its class and its own time scale for the scale fleet and for hulls given as files; the
+``default`` disturbance, ``dt`` = 0.05 s) run as a predefined sweep (:func:`benchmark_plan`)
 on the sweep machinery: the runs go into ``OUT/runs.sqlite`` (resumable: a killed benchmark
 continues where it stopped), on a process pool or Dask. Two things are computed once per case and
 cached in ``OUT``:
@@ -9,8 +11,10 @@ cached in ``OUT``:
 - ``bounds.json``: the settle-in-band (±2 %) time-optimal bound (:mod:`adpilot.experiments.bound`) of every
   ship and step size, from rest;
 - ``tuned/<ship>-<step>.json``: the ``pid-cell`` baseline, a PID tuned for that ship and that step
-  size by :func:`adpilot.experiments.tune.tune_pid` (settling objective, overshoot ≤ 5 % on every seed, rudder
-  travel ≤ 400° on the noise-free turn: the same constraints as the shipped ``pid-tuned``).
+  size by :func:`adpilot.experiments.tune.tune_pid` (settling objective, overshoot ≤ 5 % on every
+  seed, rudder travel ≤ 400° on the noise-free turn: the same constraints as the shipped
+  ``pid-tuned``), starting from ``pid-nomoto``'s gains for that ship and step, on the worst of three
+  noise seeds (1000–1002) that the benchmark's own runs (seeds 0–4) do not use.
 
 The leaderboard (:mod:`adpilot.report.leaderboard`) is a function of the stored runs and the bounds.
 Every cell, metric and baseline is defined in docs/benchmark.md.
@@ -391,17 +395,18 @@ def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: 
 # the per-cell tuned PID (cached)
 # ---------------------------------------------------------------------------------------------
 
-TUNE_FORMAT_VERSION = 1
+TUNE_FORMAT_VERSION = 2
 #: How ``pid-cell`` is tuned (the constraints of the shipped ``pid-tuned``; a smaller search).
 TUNE_SETTINGS = {
     "objective": "settling",
     "max_overshoot_pct": 5.0,
     "max_rudder_travel_deg": 400.0,
-    "n_seeds": 2,
+    "n_seeds": 3,
+    "seed_offset": 1000,
     "maxiter": 15,
     "popsize": 8,
     "seed": 0,
-    "start": "pid-tuned",
+    "start": "pid-nomoto",
 }
 
 
@@ -436,10 +441,16 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
 
     hull, step = item
     f = hull.factor
-    _, params, period = CONTROLLER_PRESETS[TUNE_SETTINGS["start"]]
+    _, params, period = CONTROLLER_PRESETS["pid-tuned"]  # its options and period; the gains from pid-nomoto
     start_table = scale_controller_table({"type": "pid", "control_period_s": period, **params}, f)
     start_table.pop("type")
     period_f = start_table.pop("control_period_s")
+    if TUNE_SETTINGS["start"] == "pid-nomoto":  # the model-based design for this hull and step as the start
+        from ..control.pid_nomoto import scheduled_pd_gains
+
+        nomoto = bench_spec("pid-nomoto", _scaled_scenario(_turn("tune", step), f), hull)
+        kp, kd = scheduled_pd_gains(math.radians(step), *nomoto.build_controller().schedule())
+        start_table.update(kp=kp, kd=kd, ki=0.0)
     start = PIDConfig(**start_table)
     t0 = time.monotonic()
     res = tune_pid(
@@ -450,6 +461,7 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
         max_overshoot_pct=TUNE_SETTINGS["max_overshoot_pct"],
         max_rudder_travel_deg=TUNE_SETTINGS["max_rudder_travel_deg"],
         n_seeds=TUNE_SETTINGS["n_seeds"],
+        seed_offset=TUNE_SETTINGS["seed_offset"],
         maxiter=TUNE_SETTINGS["maxiter"],
         popsize=TUNE_SETTINGS["popsize"],
         seed=TUNE_SETTINGS["seed"],

@@ -111,9 +111,11 @@ def _cost(
     weights: dict[str, float],
     targets: dict[str, float],
     travel_deg: float = math.inf,
+    aggregate: str = "worst",
 ) -> tuple[float, bool]:
     worst = -math.inf
     violation = 0.0
+    per_seed: list[float] = []
     for legs in runs:
         if objective == "targets":
             c = 0.0
@@ -138,6 +140,7 @@ def _cost(
                         + weights.get("effort", 0.0) * leg["rudder_travel_deg"]
                     )
         worst = max(worst, c)
+        per_seed.append(c)
         for leg in legs:
             violation += max(0.0, leg["overshoot_cmd_pct"] - max_overshoot_pct)
             if objective != "targets" and not math.isfinite(leg["settling_time_s"]):
@@ -146,6 +149,8 @@ def _cost(
         violation += max(0.0, travel_deg - max_rudder_travel_deg) / max(max_rudder_travel_deg, 1.0)
     if not math.isfinite(worst):
         return PENALTY * 10, False
+    if aggregate == "median":  # the constraints still hold on every seed
+        worst = float(np.median(per_seed))
     if violation > 0:
         return PENALTY + 1e3 * violation + worst, False
     return worst, True
@@ -160,6 +165,8 @@ def tune_pid(
     max_overshoot_pct: float = math.inf,
     max_rudder_travel_deg: float = math.inf,
     n_seeds: int = 3,
+    seed_offset: int = 0,
+    aggregate: str = "worst",
     seed: int = 0,
     maxiter: int = 30,
     popsize: int = 10,
@@ -206,7 +213,10 @@ def tune_pid(
     check_run_size(scenario, dt, control_period_s)
     disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
     targets = targets or {}
-    seeds = list(range(n_seeds))
+    check_int("seed_offset", seed_offset, 0, 2**62)
+    if aggregate not in ("worst", "median"):
+        raise ConfigError("aggregate", aggregate, "must be 'worst' (over the seeds) or 'median'")
+    seeds = list(range(seed_offset, seed_offset + n_seeds))
     base = dict(derivative_on=derivative_on, filter_coefficient=filter_coefficient, anti_windup=anti_windup, name=name)
 
     def make(v: np.ndarray) -> PIDConfig:
@@ -242,7 +252,9 @@ def tune_pid(
                 settling_band=settling_band,
             )[0]
             travel = sum(leg["rudder_travel_deg"] for leg in clean)
-        c, ok = _cost(runs, objective, scenario, max_overshoot_pct, max_rudder_travel_deg, weights, targets, travel)
+        c, ok = _cost(
+            runs, objective, scenario, max_overshoot_pct, max_rudder_travel_deg, weights, targets, travel, aggregate
+        )
         return c, ok, runs
 
     n_eval = 0

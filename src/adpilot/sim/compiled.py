@@ -17,6 +17,11 @@ reference episode leaves it.
 writes the learned state back into the object. Kernels are compiled with ``cache=True`` (the first
 call in a fresh environment compiles, later processes load the cache), ``nogil=True`` (threads run
 episodes in parallel) and ``error_model="numpy"`` (NaN instead of exceptions, as in the reference).
+
+Why one module of ~950 lines: the kernel, the loop versions of the network passes it inlines, and
+:func:`pack` / :func:`unpack` share one layout of the packed arrays (the indices of ``pp``, ``ap``,
+``ai``, ``ast``); split across modules, a change of that layout would have to be made in step in
+several files, and numba's cache would key the pieces separately.
 """
 
 from __future__ import annotations
