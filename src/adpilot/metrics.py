@@ -304,7 +304,9 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
     events = tuple(getattr(result, "events", ()))
     stopped = [e for e in events if e.endswith("run stopped")]
     failed = [e for e in events if e.startswith("controller-failure")]
+    out_of_range = [e for e in events if e.endswith("outside the physical range")]
     t_stop = float(t_all[-1]) if stopped else math.inf
+    t_range = float(out_of_range[0].split("t = ")[1].split(" s")[0]) if out_of_range else math.inf
     for i, (ts, te, sp) in enumerate(result.legs):
         i0 = round(ts / dt)
         i1 = min(round(te / dt), t_all.size - 1)
@@ -326,6 +328,8 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
         # no metric's own reason (e.g. "zero step" for a rudder held at midships) stands for it
         if bool(stopped) and te > t_stop + 1e-9:
             reasons["all"] = f"leg cut short: {stopped[0]}"
+        elif te > t_range:
+            reasons["all"] = out_of_range[0]
         elif failed:
             reasons["all"] = failed[0]
         t = t_all[i0 : i1 + 1]

@@ -24,7 +24,7 @@ from adpilot.errors import ConfigError
 from adpilot.experiments.train import Curriculum, train_controller
 from adpilot.plant.actuator import RUDDER_PRESETS
 from adpilot.plant.ship import ShipModel
-from adpilot.plant.ship.fleet import FLEET
+from adpilot.plant.ship.fleet import FLEET, ORIGINAL_FLEET
 
 FAST = RUDDER_PRESETS["fast"]
 
@@ -303,7 +303,7 @@ def test_curriculum_is_a_function_of_seed_and_episode():
     assert cur.episode(3, 7) == cur.episode(3, 7)
     assert cur.episode(3, 7) != cur.episode(3, 8)
     ships = {cur.episode(0, k)[0] for k in range(60)}
-    assert ships == set(FLEET)
+    assert ships == set(ORIGINAL_FLEET)  # the nine: the scale fleet needs its own time scale
     for k in range(30):
         _, sc = cur.episode(1, k)
         prev = sc.initial_heading_rad

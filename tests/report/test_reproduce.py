@@ -157,3 +157,25 @@ def test_config_error_survives_pickling():
 
     e = pickle.loads(pickle.dumps(ConfigError("a.b", 3, "must be > 4")))
     assert str(e) == "a.b = 3: must be > 4" and e.field == "a.b"
+
+
+def test_the_reproduction_numbers_did_not_change(quick):
+    """Every number of the quick reproduction equals the one the project gave before issue 16.
+
+    ``data/table2-quick-before-issue16.csv`` is ``adpilot reproduce --quick``'s table2.csv from the
+    commit before the ship time scales, the physical-range checks and the new fleet (0e29099): the
+    paper's presets keep the paper's numbers, in both modes.
+    """
+    import math
+    from pathlib import Path
+
+    with open(Path(__file__).parent / "data" / "table2-quick-before-issue16.csv") as fh:
+        before = {(r["mode"], r["scenario"], r["leg"], r["controller"], r["metric"]): r for r in csv.DictReader(fh)}
+    now = {(r["mode"], r["scenario"], r["leg"], r["controller"], r["metric"]): r for r in read_table(quick)}
+    assert set(now) == set(before)
+    for k, r in before.items():
+        for f in ("median", "p10", "p90", "n_valid", "n_seeds"):
+            a, b = r[f], now[k][f]
+            if a == b:
+                continue
+            assert math.isclose(float(a), float(b), rel_tol=1e-12), (k, f, a, b)

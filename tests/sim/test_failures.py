@@ -22,35 +22,28 @@ def test_range_code_and_leg_target():
     assert range_code(0.0, -1.01 * r_lim, 0.0, 0.0, psi_lim, r_lim) == 4
 
 
+WEAK = {"type": "pid", "kp": 0.05, "kd": 0.0, "ki": 0.0, "control_period_s": 0.05, "name": "weak"}
+TURN_60 = {"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 90.0}]}
+
+
 @pytest.mark.parametrize("engine", ["compiled", "python"])
-def test_a_run_that_loses_the_heading_ends_diverged(engine):
-    # the paper-tuned PID rescaled to the unstable 6 m USV: it cannot hold a 90° turn with this rudder
-    spec = RunSpec.create(
-        "pid-tuned",
-        scenario={"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 90.0}]},
-        ship="usv-6",
-        rudder="small-craft",
-        dt_s=0.05,
-        time_scale="ship",
-    )
+def test_a_run_that_loses_the_heading_is_flagged_diverged(engine):
+    # a PID far too weak for the directionally unstable 6 m USV: the hull runs away and circles
+    spec = RunSpec.create(WEAK, scenario=TURN_60, ship="usv-6", rudder="small-craft", dt_s=0.05, time_scale="ship")
     res = run(spec, engine)
-    assert len(res.events) == 1 and "lost the heading" in res.events[0] and res.events[0].endswith("run stopped")
-    assert res.t[-1] < 60.0
-    k = res.heading.size - 1
+    assert len(res.events) == 1 and "lost the heading" in res.events[0] and res.events[0].endswith("physical range")
+    assert res.t[-1] == pytest.approx(60.0)  # flagged, not cut: the arrays keep their length
+    t_event = float(res.events[0].split("t = ")[1].split(" s")[0])
+    k = round(t_event / spec.dt_s)
     assert abs(res.heading[k] - leg_target(0.0, math.pi / 2)) > LOST_HEADING_RAD
+    m = round(spec.controller["control_period_s"] / spec.dt_s)
+    assert abs(res.heading[k - m] - math.pi / 2) <= LOST_HEADING_RAD  # the control instant before it was inside
     legs = leg_metrics(res)
-    assert math.isnan(legs[0]["settling_time_s"]) and "lost the heading" in legs[0]["reasons"]["settling_time_s"]
+    assert math.isnan(legs[0]["settling_time_s"]) and "lost the heading" in legs[0]["reasons"]["all"]
 
 
-def test_both_engines_stop_at_the_same_step_with_the_same_words():
-    spec = RunSpec.create(
-        "pid-tuned",
-        scenario={"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 90.0}]},
-        ship="usv-6",
-        rudder="small-craft",
-        dt_s=0.05,
-        time_scale="ship",
-    )
+def test_both_engines_flag_the_same_step_with_the_same_words():
+    spec = RunSpec.create(WEAK, scenario=TURN_60, ship="usv-6", rudder="small-craft", dt_s=0.05, time_scale="ship")
     a, b = run(spec, "compiled"), run(spec, "python")
     assert a.events == b.events
     np.testing.assert_allclose(a.heading, b.heading, rtol=1e-9, atol=1e-12)
@@ -62,7 +55,7 @@ def test_a_ship_turning_in_circles_is_caught(engine):
     spec = RunSpec.create(hard, scenario="turn-90-long", rudder="fast", dt_s=0.05)
     res = run(spec, engine)
     assert len(res.events) == 1 and "lost the heading" in res.events[0], res.events
-    assert res.t[-1] < 100.0
+    assert float(res.events[0].split("t = ")[1].split(" s")[0]) < 100.0  # a full turn past 90° in ~90 s
 
 
 @pytest.mark.parametrize("engine", ["compiled", "python"])
@@ -140,7 +133,7 @@ def test_a_yaw_rate_beyond_any_hull_ends_the_run(engine):
     table = {"type": "pid", "kp": 1e4, "kd": 0.0, "ki": 0.0, "control_period_s": 0.01, "name": "absurd"}
     spec = RunSpec.create(table, scenario="turn-90", ship="patrol-40", rudder="unlimited", dt_s=0.01)
     res = run(spec, engine)
-    assert len(res.events) == 1 and "yaw rate" in res.events[0] and "beyond any hull" in res.events[0]
+    assert "yaw rate" in res.events[0] and "beyond any hull" in res.events[0]
     r_lim = MAX_YAW_RATE_PRIME * 12.0 / 40.0
-    assert abs(res.yaw_rate[-1]) > r_lim
-    assert np.all(np.abs(res.yaw_rate[:-1]) <= r_lim * 1.5)
+    k = round(float(res.events[0].split("t = ")[1].split(" s")[0]) / 0.01)
+    assert abs(res.yaw_rate[k]) > r_lim and abs(res.yaw_rate[k - 1]) <= r_lim

@@ -384,8 +384,9 @@ def run_kernel(
 ):
     """One episode. Fills X (n+1, 3), cmd_out, app_out (n+1), diag and info; returns (n_run, stop, n_learn, div_k).
 
-    ``stop`` is a code of :data:`adpilot.sim.plant.STOP_REASONS` (0: ran to the end); ``info`` gets
-    [the leg's target at the stop, failed control periods, first failed step, control periods].
+    ``stop`` is 1 for a non-finite state (0: ran to the end); ``info`` gets [the leg's target at the
+    stop, failed control periods, first failed step, control periods, the first range code
+    (:data:`adpilot.sim.plant.STOP_REASONS`; 0: none) and its step, heading, yaw rate and target].
     """
     hmax = max(sc.max(), sa.max(), 3)
     inp = np.zeros(hmax)
@@ -439,16 +440,24 @@ def run_kernel(
     n_fail = 0
     k_fail = 0
     n_periods = 0
+    info[4] = 0.0
     while k < n:
         rk = ref[k]
         if rk != ref_prev:
             target = _leg_target(psi, rk) if math.isfinite(psi) else 0.0
             ref_prev = rk
         code = _range_code(v, r, psi, target, psi_lim, r_lim)
-        if code != 0:
+        if code == 1:
             stop = code
             n_run = k
+            info[0] = target
             break
+        if code != 0 and info[4] == 0.0:  # out of the physical range: flagged once, the run goes on
+            info[4] = code
+            info[5] = k
+            info[6] = psi
+            info[7] = r
+            info[8] = target
         e = _wrap(rk - psi)
         ed = -r
         if have_prev:
@@ -536,7 +545,6 @@ def run_kernel(
     if n_run > 0:
         cmd_out[n_run] = cmd_out[n_run - 1]
         app_out[n_run] = app_out[n_run - 1]
-    info[0] = target
     info[1] = n_fail
     info[2] = k_fail
     info[3] = n_periods

@@ -152,7 +152,7 @@ def simulate_compiled(
     app = np.zeros(n + 1)
     n_ctrl = -(-n // pre.m) + 1
     diag = np.full((n_ctrl, 7), np.nan)
-    info = np.zeros(4)
+    info = np.zeros(9)
     psi_lim, r_lim = state_limits(ship.particulars.length_m, ship.particulars.speed_mps)
     n_run, stop, n_learn, div_k = mod.run_kernel(
         p["fam"],
@@ -210,6 +210,8 @@ def simulate_compiled(
         events.append(f"diverged at t = {div_k * pre.dt:.3f} s")
     if info[1] > 0:
         events.insert(0, failure_event(info[2] * pre.dt, NON_FINITE, int(info[1]), int(info[3])))
+    if info[4] > 0:  # the order of the reference loop: the range event when it happened, before a stop
+        events.append(stop_event(int(info[4]), info[5] * pre.dt, info[6], info[8], info[7], r_lim))
     if stop:
         events.append(stop_event(stop, n_run * pre.dt, X[n_run, 2], info[0], X[n_run, 1], r_lim))
     if config is None:

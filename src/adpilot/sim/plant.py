@@ -31,6 +31,7 @@ __all__ = [
     "MAX_STEPS",
     "MAX_YAW_RATE_PRIME",
     "NON_FINITE",
+    "OUT_OF_RANGE",
     "STOP_REASONS",
     "Plant",
     "check_run_size",
@@ -171,7 +172,7 @@ LOST_HEADING_RAD = 2.0 * math.pi
 #: 5–14 on the fleet's stable hulls; 50 is beyond any hull, so a run there has blown up.
 MAX_YAW_RATE_PRIME = 50.0
 
-#: Kernel stop codes → what happened (0: ran to the end).
+#: Range codes → what happened (0: inside the range). 1 stops the run; 3 and 4 flag it as diverged.
 STOP_REASONS = {1: "non-finite state", 3: "lost the heading", 4: "yaw rate beyond reach"}
 
 
@@ -199,18 +200,27 @@ def range_code(v: float, r: float, psi: float, target: float, psi_limit: float, 
     return 0
 
 
+#: The words every range event ends with (a run that leaves the range is flagged, not cut short).
+OUT_OF_RANGE = "outside the physical range"
+
+
 def stop_event(code: int, t: float, psi: float, target: float, r: float, r_limit: float) -> str:
-    """The event of a run stopped by :func:`range_code` (the same text from both engines)."""
+    """The event of :func:`range_code` ``code`` at ``t`` (the same text from both engines).
+
+    A non-finite state stops the run; leaving the range (codes 3, 4) flags it as diverged at the
+    first time it happens and the run goes on, so its arrays keep their length and every table and
+    figure its time axis.
+    """
     if code == 1:
         return f"non-finite state at t = {t:.3f} s; run stopped"
     if code == 3:
         return (
             f"diverged at t = {t:.3f} s: lost the heading ({math.degrees(abs(psi - target)):.0f}° from the leg's "
-            f"set-point, limit {math.degrees(LOST_HEADING_RAD):.0f}°); run stopped"
+            f"set-point, limit {math.degrees(LOST_HEADING_RAD):.0f}°), {OUT_OF_RANGE}"
         )
     return (
         f"diverged at t = {t:.3f} s: yaw rate {math.degrees(abs(r)):.4g} °/s beyond any hull's reach (limit "
-        f"{math.degrees(r_limit):.4g} °/s, r' = {MAX_YAW_RATE_PRIME:g}); run stopped"
+        f"{math.degrees(r_limit):.4g} °/s, r' = {MAX_YAW_RATE_PRIME:g}), {OUT_OF_RANGE}"
     )
 
 

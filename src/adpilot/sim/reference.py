@@ -156,6 +156,7 @@ def simulate(
     ref_prev = math.nan
     target = 0.0
     n_fail, k_fail, fail_reason, n_periods = 0, 0, "", 0
+    flagged = False
     while not ep.done:
         k = ep.k
         v, r, psi, ref = ep.v[k], ep.r[k], ep.psi[k], ep.reference[k]
@@ -163,10 +164,13 @@ def simulate(
             target = leg_target(psi, ref) if isfinite(psi) else 0.0
             ref_prev = ref
         code = range_code(v, r, psi, target, psi_lim, r_lim)
-        if code:
+        if code == 1:
             events.append(stop_event(code, k * ep.dt, psi, target, r, r_lim))
             n_run = k
             break
+        if code and not flagged:  # out of the physical range: flagged once, the run goes on
+            events.append(stop_event(code, k * ep.dt, psi, target, r, r_lim))
+            flagged = True
         obs = ep.observation()
         if prev_obs is not None:
             d = controller.learn(prev_obs, ep.applied, utility_eq28(obs.error, obs.error_rate), obs)

@@ -1,0 +1,235 @@
+"""The benchmark's cells: its ships and the conditions each runs under, its manoeuvres, one run of a cell.
+
+Split from :mod:`adpilot.experiments.benchmark` (which re-exports every name): what a cell *is*
+(:class:`BenchShip`, :class:`BenchCell`, :data:`MANOEUVRES`, :func:`bench_spec`), apart from how the
+benchmark computes, caches and scores them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ..plant.actuator import RUDDER_PRESETS, rudder_for_ship
+from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, size_class
+from ..plant.ship.particulars import ShipParticulars, load_particulars
+from ..plant.ship.timescale import REFERENCE_SHIP_TIME_S
+from ..sim.scenarios import Scenario
+from ..sim.spec import RunSpec
+
+__all__ = [
+    "BAND",
+    "BENCH_DT_S",
+    "BENCH_RUDDER",
+    "MANOEUVRES",
+    "QUICK_MANOEUVRES",
+    "QUICK_SEEDS",
+    "QUICK_SHIPS",
+    "RIVER_LEG_S",
+    "SEEDS",
+    "TURN_S",
+    "VALIDATION_MANOEUVRES",
+    "BenchCell",
+    "BenchShip",
+    "bench_ship",
+    "bench_spec",
+    "default_cells",
+    "parse_ships",
+]
+
+BENCH_DT_S = 0.05
+#: The benchmark's rudder (35°, 7 °/s).
+BENCH_RUDDER = "fast"
+#: Turns last this long [s]; the narrow-river legs RIVER_LEG_S each.
+TURN_S = 300.0
+RIVER_LEG_S = 200.0
+#: ±band of the settling time (2 % of each leg's step).
+BAND = 0.02
+#: Seeds per cell (full / quick).
+SEEDS = 5
+QUICK_SEEDS = 2
+
+
+def _turn(name: str, deg: float) -> Scenario:
+    return Scenario(name, ((0.0, math.radians(deg)),), TURN_S)
+
+
+def _river(name: str, sign: float) -> Scenario:
+    h = math.radians(90.0) * sign
+    return Scenario(name, ((0.0, h), (RIVER_LEG_S, 0.0), (2 * RIVER_LEG_S, h)), 3 * RIVER_LEG_S)
+
+
+#: The manoeuvres: course changes of 10°, 30° and 90° to starboard (positive heading) and to port,
+#: and the narrow-river sequence 0 → ±90 → 0 → ±90° (paper S2 with 200 s legs), both ways.
+MANOEUVRES: dict[str, Scenario] = {
+    "stbd-10": _turn("stbd-10", 10.0),
+    "port-10": _turn("port-10", -10.0),
+    "stbd-30": _turn("stbd-30", 30.0),
+    "port-30": _turn("port-30", -30.0),
+    "stbd-90": _turn("stbd-90", 90.0),
+    "port-90": _turn("port-90", -90.0),
+    "river-stbd": _river("river-stbd", 1.0),
+    "river-port": _river("river-port", -1.0),
+}
+
+#: Manoeuvres outside the benchmark, for choosing among trained controllers (validation, not test):
+#: 20° to starboard and 60° to port.
+VALIDATION_MANOEUVRES: dict[str, Scenario] = {
+    "stbd-20": _turn("stbd-20", 20.0),
+    "port-60": _turn("port-60", -60.0),
+}
+
+#: The quick benchmark (CI): two ships, three manoeuvres.
+QUICK_SHIPS = ("paper", "unstable", "usv-6")
+QUICK_MANOEUVRES = ("stbd-10", "port-90", "river-stbd")
+
+
+
+@dataclass(frozen=True)
+class BenchShip:
+    """A hull of the benchmark and the conditions it is run under.
+
+    Attributes
+    ----------
+    name : str
+        Its name on the leaderboard (a fleet name, or a particulars file's stem).
+    particulars : ShipParticulars
+    rudder : str
+        Rudder preset (``fast`` for the original nine ships; the class rule for the others).
+    time_scale : {"as-given", "ship"}
+        ``ship``: the run's dt, the controllers' times, the windows and the bound's grid in the ship's
+        own time (:mod:`adpilot.plant.ship.timescale`).
+    """
+
+    name: str
+    particulars: ShipParticulars
+    rudder: str = BENCH_RUDDER
+    time_scale: str = "as-given"
+
+    @property
+    def factor(self) -> float:
+        """What the benchmark's times are multiplied by: (L/U)/20 s in ship time, else 1."""
+        if self.time_scale != "ship":
+            return 1.0
+        p = self.particulars
+        return (p.length_m / p.speed_mps) / REFERENCE_SHIP_TIME_S
+
+    @property
+    def size_class(self) -> str:
+        """``small``, ``medium`` or ``large`` (:func:`adpilot.plant.ship.fleet.size_class`)."""
+        return size_class(self.particulars.length_m)
+
+
+def bench_ship(name: str, rudder: str | None = None) -> BenchShip:
+    """A fleet ship by name, or a particulars file, under the benchmark's conditions for it.
+
+    The original nine ships keep the ``fast`` rudder and the paper's times; the scale fleet and any
+    hull given as a file run in their own time with the rudder of their class
+    (:func:`adpilot.plant.actuator.rudder_for_ship`); ``rudder`` overrides the rudder.
+    """
+    if rudder is not None and rudder not in RUDDER_PRESETS:
+        raise ConfigError("--rudder", rudder, f"unknown preset; allowed: {sorted(RUDDER_PRESETS)}")
+    if name in FLEET:
+        p = FLEET[name]
+        if name in ORIGINAL_FLEET:
+            return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given")
+        return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship")
+    if not (name.endswith(".toml") or Path(name).is_file()):
+        raise ConfigError("--ships", name, f"unknown ship; allowed: {sorted(FLEET)} or a particulars .toml file")
+    p = load_particulars(name)
+    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship")
+
+
+def parse_ships(text: str | None, rudder: str | None = None) -> list[BenchShip]:
+    """``--ships a,b,FILE.toml`` (default: the whole fleet), each with its conditions (:func:`bench_ship`)."""
+    if text is None:
+        return [bench_ship(n, rudder) for n in FLEET]
+    items = [x.strip() for x in text.split(",")]
+    if not items or any(not x for x in items):
+        raise ConfigError("--ships", text, "must be a comma-separated list of fleet names or particulars files")
+    ships = [bench_ship(x, rudder) for x in dict.fromkeys(items)]
+    names = [s.name for s in ships]
+    if len(set(names)) != len(names):
+        raise ConfigError("--ships", text, "two ships have the same name (file stems must differ from fleet names)")
+    return ships
+
+
+def _scaled_scenario(sc: Scenario, factor: float) -> Scenario:
+    if factor == 1.0:
+        return sc
+    return Scenario(sc.name, tuple((t * factor, h) for t, h in sc.setpoints), sc.duration_s * factor)
+
+
+@dataclass(frozen=True)
+class BenchCell:
+    """One cell: a ship (a fleet name, or a :class:`BenchShip`) and a manoeuvre."""
+
+    ship: str
+    manoeuvre: str
+    hull: BenchShip | None = None
+
+    def __post_init__(self) -> None:
+        if self.hull is None:
+            object.__setattr__(self, "hull", bench_ship(self.ship))
+
+    @property
+    def name(self) -> str:
+        """``ship/manoeuvre``."""
+        return f"{self.ship}/{self.manoeuvre}"
+
+    @property
+    def scenario(self) -> Scenario:
+        """The manoeuvre's scenario (its times in the ship's time if the hull runs in it)."""
+        sc = MANOEUVRES[self.manoeuvre] if self.manoeuvre in MANOEUVRES else VALIDATION_MANOEUVRES[self.manoeuvre]
+        return _scaled_scenario(sc, self.hull.factor)
+
+    def steps_deg(self) -> list[float]:
+        """|step| of each leg [deg] (each leg starts from rest at the previous set-point)."""
+        sc = self.scenario
+        prev = sc.initial_heading_rad
+        out = []
+        for _, _, target in sc.legs:
+            out.append(round(abs(math.degrees(target - prev)), 9))
+            prev = target
+        return out
+
+    def spec(self, controller: Any, seed: int = 0) -> RunSpec:
+        """The cell's run of ``controller`` with ``seed`` (:func:`bench_spec`)."""
+        return bench_spec(controller, self.scenario, self.hull, seed)
+
+    def windows_s(self) -> list[float]:
+        """Length of each leg [s]."""
+        return [t1 - t0 for t0, t1, _ in self.scenario.legs]
+
+
+def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed: int = 0) -> RunSpec:
+    """A run under the benchmark's conditions for ``ship``: its rudder, the default noise, dt = 0.05 s.
+
+    A hull that runs in its own time gets ``time_scale = "ship"``: dt and the controller's times are
+    rescaled by (L/U)/20 s (the scenario is passed as it is: :attr:`BenchCell.scenario` scales it).
+    """
+    hull = ship if isinstance(ship, BenchShip) else bench_ship(ship)
+    return RunSpec.create(
+        controller,
+        scenario=scenario,
+        ship=hull.particulars,
+        rudder=hull.rudder,
+        disturbance="default",
+        dt_s=BENCH_DT_S,
+        time_scale=hull.time_scale,
+        seed=seed,
+    )
+
+
+def default_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list[BenchCell]:
+    """Every ship × every manoeuvre (``quick``: :data:`QUICK_SHIPS` × :data:`QUICK_MANOEUVRES`).
+
+    ``ships`` replaces the fleet (``--ships``).
+    """
+    if ships is None:
+        ships = [bench_ship(s) for s in (QUICK_SHIPS if quick else tuple(FLEET))]
+    mans = QUICK_MANOEUVRES if quick else tuple(MANOEUVRES)
+    return [BenchCell(s.name, m, s) for s in ships for m in mans]
