@@ -189,3 +189,31 @@ def test_fit_targets_file_validation(tmp_path, capsys):
         == 2
     )
     assert "targets.wobble" in capsys.readouterr().err
+
+
+def test_seed_offset_and_aggregate_choose_what_the_cost_is_over():
+    import math
+
+    from adpilot.control.pid import PIDConfig
+    from adpilot.errors import ConfigError
+    from adpilot.experiments.tune import _cost, evaluate_pid, tune_pid
+    from adpilot.plant.actuator import RUDDER_PRESETS
+    from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+    from adpilot.plant.ship import ShipModel
+    from adpilot.sim.scenarios import SCENARIOS
+
+    sc, ship, rud = SCENARIOS["turn-90-long"], ShipModel(), RUDDER_PRESETS["fast"]
+    cfg = PIDConfig(kp=7.5, ki=0.0, kd=110.0, filter_coefficient=math.inf)
+    kw = dict(ship=ship, rudder=rud, control_period_s=0.05, dt=0.05, disturbance=DISTURBANCE_PRESETS["default"])
+    runs = evaluate_pid(cfg, sc, seeds=[7, 8, 9], **kw)
+    costs = [sum(leg["settling_time_s"] for leg in legs) for legs in runs]
+    args = ("settling", sc, math.inf, math.inf, {}, {})
+    assert _cost(runs, *args)[0] == pytest.approx(max(costs))
+    assert _cost(runs, *args, aggregate="median")[0] == pytest.approx(sorted(costs)[1])
+    assert _cost(runs, *args, aggregate="mean")[0] == pytest.approx(sum(costs) / 3)
+    res = tune_pid(sc, start=cfg, n_seeds=3, seed_offset=7, maxiter=1, popsize=1, quiet=True, **{
+        k: v for k, v in kw.items() if k != "disturbance"
+    })
+    assert res.start_cost == pytest.approx(max(costs))  # the start was scored on seeds 7, 8, 9
+    with pytest.raises(ConfigError, match="aggregate"):
+        tune_pid(sc, aggregate="best", quiet=True, **{k: v for k, v in kw.items() if k != "disturbance"})

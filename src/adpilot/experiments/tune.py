@@ -151,6 +151,8 @@ def _cost(
         return PENALTY * 10, False
     if aggregate == "median":  # the constraints still hold on every seed
         worst = float(np.median(per_seed))
+    elif aggregate == "mean":
+        worst = float(np.mean(per_seed))
     if violation > 0:
         return PENALTY + 1e3 * violation + worst, False
     return worst, True
@@ -214,8 +216,8 @@ def tune_pid(
     disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
     targets = targets or {}
     check_int("seed_offset", seed_offset, 0, 2**62)
-    if aggregate not in ("worst", "median"):
-        raise ConfigError("aggregate", aggregate, "must be 'worst' (over the seeds) or 'median'")
+    if aggregate not in ("worst", "median", "mean"):
+        raise ConfigError("aggregate", aggregate, "must be 'worst' (over the seeds), 'median' or 'mean'")
     seeds = list(range(seed_offset, seed_offset + n_seeds))
     base = dict(derivative_on=derivative_on, filter_coefficient=filter_coefficient, anti_windup=anti_windup, name=name)
 

@@ -31,7 +31,8 @@ tanker. They are run in their own time (``time_scale = "ship"``) with the rudder
                           (Clarke makes every 6 m hull we tried unstable; this one only mildly, T1 = −11 s)
 ``patrol-40``             a fast 40 m patrol boat: L = 40 m, B = 7.5 m, T = 2.0 m, Cb = 0.45,
                           12 m/s (23 kn), A_δ = 2.4 m² (L·T/33). Our reasoning (typical of the
-                          class); Froude number 0.61, beyond the Clarke regressions' merchant hulls
+                          class); Froude number 0.61 (a high-speed craft: the small-craft rudder),
+                          beyond the Clarke regressions' merchant hulls
 ``kvlcc2``                the KVLCC2 tanker at full scale (SIMMAN; Yasukawa & Yoshimura 2015):
                           L = 320 m, B = 58 m, T = 20.8 m, Cb = 0.810, ∇ = 312 600 m³,
                           x_G = 11.2 m, r_g = 0.24 L, A_δ = 112.5 m², 15.5 kn = 7.97 m/s.
