@@ -336,7 +336,7 @@ def bench_mpc() -> None:
         print("  (clarabel not installed: row skipped)", file=sys.stderr)
 
 
-def bench_benchmark_quick() -> None:
+def bench_benchmark_quick() -> float:
     times = {}
     for engine in ("compiled", "python"):
         with tempfile.TemporaryDirectory() as d:
@@ -345,18 +345,31 @@ def bench_benchmark_quick() -> None:
             subprocess.run([*cmd, "--engine", engine], check=True, capture_output=True)
             times[engine] = time.perf_counter() - t0
     row(
-        "`adpilot benchmark --quick` (72 runs; 4 bounds and 4 tunes computed)",
+        "`adpilot benchmark --quick` (3 ships × 3 manoeuvres × 7 controllers × 2 seeds: 126 runs)",
         times["compiled"],
         times["python"],
         "--engine python",
         "≤ 60 s",
         times["compiled"] <= 60,
     )
+    return times["compiled"]
+
+
+def bench_benchmark_full(quick_s: float) -> None:
+    """The full benchmark from scratch (13 ships × 8 manoeuvres × 7 controllers × 5 seeds: 3640 runs)."""
+    with tempfile.TemporaryDirectory() as d:
+        cmd = [sys.executable, "-m", "adpilot", "benchmark", "--out", d, "--quiet", "--workers", "2"]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        full = time.perf_counter() - t0
+    name = "`adpilot benchmark` from scratch (3640 runs, 39 bounds, 39 tunes)"
+    row(name, full, quick_s, "the quick one", "≤ 10 min", full <= 600)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast", action="store_true", help="smaller sizes (a smoke run of the benchmarks)")
+    ap.add_argument("--full-benchmark", action="store_true", help="also time the full adpilot benchmark (~9 min)")
     a = ap.parse_args()
     print(f"adpilot benchmarks on {os.cpu_count()} core(s); this takes a few minutes", file=sys.stderr)
     bench_episode()
@@ -366,7 +379,9 @@ def main() -> None:
     bench_dask(60 if a.fast else 300)
     bench_reproduce(3 if a.fast else 20)
     bench_mpc()
-    bench_benchmark_quick()
+    quick_s = bench_benchmark_quick()
+    if a.full_benchmark:
+        bench_benchmark_full(quick_s)
     w = max(len(r[0]) for r in ROWS)
     print(f"\n| {'benchmark':{w}s} | ours | baseline | ratio | target | met |")
     print(f"|{'-' * (w + 2)}|---|---|---|---|---|")
