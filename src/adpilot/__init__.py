@@ -13,7 +13,9 @@ The package is layered, from the physics up; each layer imports only the layers 
 - :mod:`adpilot.report`: tables and figures from stored results;
 - :mod:`adpilot.cli`: one module per command.
 
-``errors``, ``config``, ``io`` and ``metrics`` are shared by all of them.
+``errors``, ``config``, ``io`` and ``metrics`` are shared by all of them. The one import against
+the grain: :mod:`adpilot.report` reads the paper's data (``experiments.paper``) and the bound's
+result type (``experiments.bound``), while the experiments call the report to write their tables.
 """
 
 __version__ = "0.1.0"
