@@ -20,13 +20,19 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     from ..experiments.benchmark import benchmark, parse_controllers, parse_ships
 
     _check_dask(args.dask)
-    ships = parse_ships(args.ships, args.rudder) if (args.ships is not None or args.rudder is not None) else None
+    custom = args.ships is not None or args.rudder is not None
+    ships = parse_ships(args.ships, args.rudder, args.disturbance) if custom else None
     if ships is not None and args.quick:
         raise ConfigError("--quick", "--ships", "the quick benchmark has its own ships; give --ships or --quick")
+    from ..experiments.cells import DISTURBANCES
+
+    if args.disturbance not in DISTURBANCES:
+        raise ConfigError("--disturbance", args.disturbance, f"must be one of {list(DISTURBANCES)} (none: calm water)")
     summary = benchmark(
         args.out,
         controllers=parse_controllers(args.controllers),
         ships=ships,
+        disturbance=args.disturbance,
         quick=args.quick,
         seeds=args.seeds,
         workers=args.workers,
@@ -61,6 +67,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--rudder",
         choices=["fast", "solas", "small-craft"],
         help="one rudder for every ship (default: each ship's own: fast for the original nine, else by class)",
+    )
+    s.add_argument(
+        "--disturbance",
+        default="default",
+        metavar="default|none",
+        help="the runs' noise: the paper's white noise (default) or none (calm water)",
     )
     s.add_argument("--quick", action="store_true", help="3 ships × 3 manoeuvres × 2 seeds (the CI smoke run)")
     s.add_argument("--seeds", type=_count(1000), default=None, help="seeds per cell (default 5; quick: 2)")

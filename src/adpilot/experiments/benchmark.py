@@ -33,6 +33,7 @@ from typing import Any
 from ..errors import ConfigError, RunAbortedError
 from ..io import atomic_write_text, json_clean
 from ..plant.actuator import RUDDER_PRESETS
+from ..plant.ship.fleet import FLEET
 from ..sim.spec import RunSpec
 from .store import RunStore
 from .sweep import SweepPlan, SweepPoint
@@ -225,7 +226,7 @@ def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: 
 # the per-cell tuned PID (cached)
 # ---------------------------------------------------------------------------------------------
 
-TUNE_FORMAT_VERSION = 2
+TUNE_FORMAT_VERSION = 3
 #: How ``pid-cell`` is tuned (the constraints of the shipped ``pid-tuned``; a smaller search).
 TUNE_SETTINGS = {
     "objective": "settling",
@@ -252,6 +253,8 @@ def _tune_key(hull: BenchShip, step: float) -> dict[str, Any]:
     }
     if hull.factor != 1.0:
         key["time_factor"] = hull.factor
+    if hull.disturbance != "default":
+        key["disturbance"] = hull.disturbance
     return key
 
 
@@ -266,11 +269,15 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
     from ..control.pid import PIDConfig
     from ..control.registry import CONTROLLER_PRESETS
     from ..control.timing import scale_controller_table
-    from ..plant.ship import ShipModel
+    from ..plant.disturbance import DISTURBANCE_PRESETS
+    from ..plant.ship import PAPER_SHIP, ShipModel
     from .tune import tune_pid
 
     hull, step = item
     f = hull.factor
+    noise = DISTURBANCE_PRESETS[hull.disturbance]  # as the runs have it: in the ship's time if it runs in it
+    if f != 1.0:
+        noise = noise.time_scaled(f, hull.particulars.speed_mps / PAPER_SHIP.speed_mps)
     _, params, period = CONTROLLER_PRESETS["pid-tuned"]  # its options and period; the gains from pid-nomoto
     start_table = scale_controller_table({"type": "pid", "control_period_s": period, **params}, f)
     start_table.pop("type")
@@ -301,6 +308,7 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
         kd_bounds=(0.5 * f, 500.0 * f),
         control_period_s=period_f,
         dt=BENCH_DT_S * f,
+        disturbance=noise,
         name="pid-cell",
         quiet=True,
     )
@@ -402,11 +410,13 @@ def benchmark(
     quiet: bool = False,
     cells: list[BenchCell] | None = None,
     ships: list[BenchShip] | None = None,
+    disturbance: str = "default",
 ) -> dict[str, Any]:
     """Run the benchmark into ``out`` and write the leaderboard; return a summary (files, timings).
 
     ``cells`` replaces the default cells (:func:`default_cells`), e.g. for a study of one ship;
-    ``ships`` (:func:`parse_ships`) replaces the fleet, every manoeuvre on each.
+    ``ships`` (:func:`parse_ships`) replaces the fleet, every manoeuvre on each; ``disturbance``
+    ``"none"`` runs the default fleet in calm water (given ``ships`` carry their own).
     """
     from ..report.leaderboard import write_leaderboard
     from .sweep import run_sweep
@@ -415,6 +425,8 @@ def benchmark(
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     n = seeds if seeds is not None else (QUICK_SEEDS if quick else SEEDS)
+    if ships is None and disturbance != "default":
+        ships = [bench_ship(c, disturbance=disturbance) for c in (QUICK_SHIPS if quick else tuple(FLEET))]
     cells = list(cells) if cells is not None else default_cells(quick, ships)
     bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
     t_bounds = time.monotonic() - t0

@@ -24,6 +24,7 @@ __all__ = [
     "BAND",
     "BENCH_DT_S",
     "BENCH_RUDDER",
+    "DISTURBANCES",
     "MANOEUVRES",
     "QUICK_MANOEUVRES",
     "QUICK_SEEDS",
@@ -48,6 +49,8 @@ TURN_S = 300.0
 RIVER_LEG_S = 200.0
 #: ±band of the settling time (2 % of each leg's step).
 BAND = 0.02
+#: The benchmark's disturbances: the paper's white noise (eq 27), or calm water.
+DISTURBANCES = ("default", "none")
 #: Seeds per cell (full / quick).
 SEEDS = 5
 QUICK_SEEDS = 2
@@ -102,12 +105,16 @@ class BenchShip:
     time_scale : {"as-given", "ship"}
         ``ship``: the run's dt, the controllers' times, the windows and the bound's grid in the ship's
         own time (:mod:`adpilot.plant.ship.timescale`).
+    disturbance : {"default", "none"}
+        The eq-27 noise of the runs: ``default`` (the paper's white noise, the benchmark since issue 9)
+        or ``none`` (calm water).
     """
 
     name: str
     particulars: ShipParticulars
     rudder: str = BENCH_RUDDER
     time_scale: str = "as-given"
+    disturbance: str = "default"
 
     @property
     def factor(self) -> float:
@@ -123,7 +130,7 @@ class BenchShip:
         return size_class(self.particulars.length_m)
 
 
-def bench_ship(name: str, rudder: str | None = None) -> BenchShip:
+def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default") -> BenchShip:
     """A fleet ship by name, or a particulars file, under the benchmark's conditions for it.
 
     The original nine ships keep the ``fast`` rudder and the paper's times; the scale fleet and any
@@ -132,25 +139,28 @@ def bench_ship(name: str, rudder: str | None = None) -> BenchShip:
     """
     if rudder is not None and rudder not in RUDDER_PRESETS:
         raise ConfigError("--rudder", rudder, f"unknown preset; allowed: {sorted(RUDDER_PRESETS)}")
+    if disturbance not in DISTURBANCES:
+        raise ConfigError("--disturbance", disturbance, f"must be one of {list(DISTURBANCES)} (none: calm water)")
+    d = disturbance
     if name in FLEET:
         p = FLEET[name]
         if name in ORIGINAL_FLEET:
-            return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given")
-        return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship")
+            return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given", d)
+        return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
     if not (name.endswith(".toml") or Path(name).is_file()):
         raise ConfigError("--ships", name, f"unknown ship; allowed: {sorted(FLEET)} or a particulars .toml file")
     p = load_particulars(name)
-    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship")
+    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
 
 
-def parse_ships(text: str | None, rudder: str | None = None) -> list[BenchShip]:
+def parse_ships(text: str | None, rudder: str | None = None, disturbance: str = "default") -> list[BenchShip]:
     """``--ships a,b,FILE.toml`` (default: the whole fleet), each with its conditions (:func:`bench_ship`)."""
     if text is None:
-        return [bench_ship(n, rudder) for n in FLEET]
+        return [bench_ship(n, rudder, disturbance) for n in FLEET]
     items = [x.strip() for x in text.split(",")]
     if not items or any(not x for x in items):
         raise ConfigError("--ships", text, "must be a comma-separated list of fleet names or particulars files")
-    ships = [bench_ship(x, rudder) for x in dict.fromkeys(items)]
+    ships = [bench_ship(x, rudder, disturbance) for x in dict.fromkeys(items)]
     names = [s.name for s in ships]
     if len(set(names)) != len(names):
         raise ConfigError("--ships", text, "two ships have the same name (file stems must differ from fleet names)")
@@ -206,7 +216,7 @@ class BenchCell:
 
 
 def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed: int = 0) -> RunSpec:
-    """A run under the benchmark's conditions for ``ship``: its rudder, the default noise, dt = 0.05 s.
+    """A run under the benchmark's conditions for ``ship``: its rudder and disturbance, dt = 0.05 s.
 
     A hull that runs in its own time gets ``time_scale = "ship"``: dt and the controller's times are
     rescaled by (L/U)/20 s (the scenario is passed as it is: :attr:`BenchCell.scenario` scales it).
@@ -217,7 +227,7 @@ def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed:
         scenario=scenario,
         ship=hull.particulars,
         rudder=hull.rudder,
-        disturbance="default",
+        disturbance=hull.disturbance,
         dt_s=BENCH_DT_S,
         time_scale=hull.time_scale,
         seed=seed,

@@ -224,7 +224,9 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
         "# Benchmark leaderboard",
         "",
         f"{len({c.ship for c in cells})} ships × {len({c.manoeuvre for c in cells})} manoeuvres = {len(cells)} cells, "
-        f"{n_seeds} seeds each, default noise. "
+        f"{n_seeds} seeds each, disturbance: "
+        + ", ".join(sorted({getattr(c.hull, "disturbance", "default") for c in cells if getattr(c, "hull", None)}))
+        + " (default: the paper's white noise; none: calm water). "
         "Settling ÷ bound: ±2 % settling time over the time-optimal settle bound (sums over legs); "
         "definitions in docs/benchmark.md.",
         "",
