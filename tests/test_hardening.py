@@ -747,6 +747,8 @@ BENCH_SHIPS_CASES = [
     ("empty-ship", ["--ships", "paper,,"], "comma-separated"),
     ("bad-rudder", ["--ships", "paper", "--rudder", "quick"], "--rudder"),
     ("ships-and-quick", ["--ships", "paper", "--quick"], "--quick"),
+    ("calm-misspelt", ["--quick", "--disturbance", "calm"], "--disturbance"),
+    ("disturbance-empty", ["--ships", "paper", "--disturbance", ""], "none: calm water"),
 ]
 
 

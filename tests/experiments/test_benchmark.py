@@ -57,6 +57,17 @@ def test_ships_from_files_get_their_own_time_and_rudder_class(tmp_path):
         bm.parse_ships("paper", rudder="quick")
 
 
+def test_calm_water_cells_have_no_noise_and_their_own_tunes():
+    calm = bm.parse_ships("usv-6,paper", disturbance="none")
+    assert all(s.disturbance == "none" for s in calm)
+    spec = BenchCell("usv-6", "stbd-10", calm[0]).spec("mpc", 3)
+    assert spec.disturbance.is_zero
+    noisy = BenchCell("usv-6", "stbd-10").spec("mpc", 3)
+    # the default noise, rescaled to the USV's time (σ_r × s^-1.5)
+    assert noisy.disturbance.yaw_rate_radps_per_sqrt_s == pytest.approx(5e-5 * 0.12**-1.5)
+    assert bm._tune_key(calm[1], 10.0) != bm._tune_key(bm.bench_ship("paper"), 10.0)
+
+
 def test_leaderboard_counts_failed_and_diverged_runs_and_groups_size_classes(tmp_path):
     from adpilot.report.leaderboard import cell_rows, controller_lines
 
