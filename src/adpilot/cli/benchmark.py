@@ -24,10 +24,6 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     ships = parse_ships(args.ships, args.rudder, args.disturbance) if custom else None
     if ships is not None and args.quick:
         raise ConfigError("--quick", "--ships", "the quick benchmark has its own ships; give --ships or --quick")
-    from ..experiments.cells import DISTURBANCES
-
-    if args.disturbance not in DISTURBANCES:
-        raise ConfigError("--disturbance", args.disturbance, f"must be one of {list(DISTURBANCES)} (none: calm water)")
     summary = benchmark(
         args.out,
         controllers=parse_controllers(args.controllers),

@@ -341,9 +341,14 @@ class _QP:
         lo = side < 0 or (side != 0 and inside)
         # only the rows of a side that can bind: a limit of _FAR never does, and each row costs the
         # solver a dense update per iteration (with no limit at all the QP has only bounds and the chain)
-        rows = [self.G[:nb]] * up + [self.G[nb:]] * lo
-        G = np.vstack(rows) if rows else np.zeros((0, self.nv))
-        h = np.concatenate([limit - free] * up + [limit + free] * lo) if rows else np.zeros(0)
+        if up and lo:
+            G, h = self.G, np.concatenate([limit - free, limit + free])
+        elif up:
+            G, h = self.G[:nb], limit - free
+        elif lo:
+            G, h = self.G[nb:], limit + free
+        else:
+            G, h = self.G[:0], free[:0]
         q = np.concatenate([self.Q2 @ z0, [self.cfg.overshoot_penalty * self.scale]])
         lb = np.full(self.nv, -self.amax - delta0)
         ub = np.full(self.nv, self.amax - delta0)

@@ -55,6 +55,9 @@ from .pid import PIDConfig, PIDController
 
 __all__ = ["NomotoPIDConfig", "NomotoPIDController", "nomoto_pid_gains", "scheduled_pd_gains"]
 
+#: 10° [rad]: the course change the switching time τ₀ is given for.
+_TEN_DEG = 0.17453292519943295
+
 
 @dataclass(frozen=True)
 class NomotoPIDConfig:
@@ -111,10 +114,8 @@ def nomoto_pid_gains(K: float, T: float, rudder_sign: float, omega_n: float, zet
     zeta : float
         Relative damping ζ.
     """
-    Ku = K * rudder_sign
-    kp = T * omega_n * omega_n / Ku
-    kd = (2.0 * zeta * omega_n * T - 1.0) / Ku
-    return kp, max(kd, 0.0)
+    # the schedule with ω_n pinned to omega_n: one implementation of the formulas
+    return scheduled_pd_gains(_TEN_DEG, K * rudder_sign, T, 1.0, zeta, 0.0, omega_n, omega_n)
 
 
 def scheduled_pd_gains(
@@ -132,7 +133,7 @@ def scheduled_pd_gains(
     ``tau0`` = c_τ (t_rev + |T₂|) [s] is the switching time of a 10° change; ``Ku`` = K · rudder_sign.
     """
     s = step if step > 1e-3 else 1e-3
-    tau = tau0 * (s / 0.17453292519943295) ** exponent
+    tau = tau0 * (s / _TEN_DEG) ** exponent
     wn = 2.0 * zeta / tau
     if wn < wn_min:
         wn = wn_min
@@ -170,7 +171,7 @@ class NomotoPIDController(PIDController):
             wn_min = wn_max = design.bandwidth_radps
         self._sched = (Ku, n.T, design.switching_factor * (t_rev + abs(n.T2)), design.zeta)
         self._sched += (design.switching_exponent, wn_min, max(wn_max, wn_min))
-        kp, kd = scheduled_pd_gains(math.radians(10.0), *self._sched)
+        kp, kd = scheduled_pd_gains(_TEN_DEG, *self._sched)
         cfg = PIDConfig(
             kp=kp,
             ki=0.0,

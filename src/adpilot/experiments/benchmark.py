@@ -270,14 +270,15 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
     from ..control.registry import CONTROLLER_PRESETS
     from ..control.timing import scale_controller_table
     from ..plant.disturbance import DISTURBANCE_PRESETS
-    from ..plant.ship import PAPER_SHIP, ShipModel
+    from ..plant.ship import ShipModel
+    from ..plant.ship.timescale import time_scaled_noise
     from .tune import tune_pid
 
     hull, step = item
     f = hull.factor
     noise = DISTURBANCE_PRESETS[hull.disturbance]  # as the runs have it: in the ship's time if it runs in it
-    if f != 1.0:
-        noise = noise.time_scaled(f, hull.particulars.speed_mps / PAPER_SHIP.speed_mps)
+    if hull.time_scale == "ship":
+        noise = time_scaled_noise(noise, hull.particulars)
     _, params, period = CONTROLLER_PRESETS["pid-tuned"]  # its options and period; the gains from pid-nomoto
     start_table = scale_controller_table({"type": "pid", "control_period_s": period, **params}, f)
     start_table.pop("type")
@@ -425,9 +426,11 @@ def benchmark(
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     n = seeds if seeds is not None else (QUICK_SEEDS if quick else SEEDS)
-    if ships is None and disturbance != "default":
-        ships = [bench_ship(c, disturbance=disturbance) for c in (QUICK_SHIPS if quick else tuple(FLEET))]
-    cells = list(cells) if cells is not None else default_cells(quick, ships)
+    if cells is None:
+        if ships is None:
+            ships = [bench_ship(c, disturbance=disturbance) for c in (QUICK_SHIPS if quick else tuple(FLEET))]
+        cells = default_cells(quick, ships)
+    cells = list(cells)
     bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
     t_bounds = time.monotonic() - t0
     tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet) if "pid-cell" in controllers else {}

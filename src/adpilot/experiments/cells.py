@@ -16,7 +16,7 @@ from ..errors import ConfigError
 from ..plant.actuator import RUDDER_PRESETS, rudder_for_ship
 from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, size_class
 from ..plant.ship.particulars import ShipParticulars, load_particulars
-from ..plant.ship.timescale import REFERENCE_SHIP_TIME_S
+from ..plant.ship.timescale import time_scale_factor
 from ..sim.scenarios import Scenario
 from ..sim.spec import RunSpec
 
@@ -119,10 +119,7 @@ class BenchShip:
     @property
     def factor(self) -> float:
         """What the benchmark's times are multiplied by: (L/U)/20 s in ship time, else 1."""
-        if self.time_scale != "ship":
-            return 1.0
-        p = self.particulars
-        return (p.length_m / p.speed_mps) / REFERENCE_SHIP_TIME_S
+        return time_scale_factor(self.particulars) if self.time_scale == "ship" else 1.0
 
     @property
     def size_class(self) -> str:

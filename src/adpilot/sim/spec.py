@@ -372,13 +372,13 @@ class RunSpec:
         factor = None
         if time_scale == "ship":
             from ..control.timing import scale_controller_table
-            from ..plant.ship.timescale import time_scale_factor
+            from ..plant.ship.timescale import time_scale_factor, time_scaled_noise
 
             factor = time_scale_factor(_plant(ship))
             ctrl = scale_controller_table(ctrl, factor)
             dt = float(dt) * factor
             _check_scaled(dt, ctrl, factor)
-            dist = dist.time_scaled(factor, ship.speed_mps / PAPER_SHIP.speed_mps)
+            dist = time_scaled_noise(dist, ship)
         return cls(
             controller_json=_json(ctrl),
             scenario=scenario,

@@ -43,6 +43,7 @@ __all__ = [
     "ShipTimeScales",
     "check_sampling",
     "time_scale_factor",
+    "time_scaled_noise",
     "time_scales",
 ]
 
@@ -104,10 +105,21 @@ class ShipTimeScales:
         }
 
 
-def time_scale_factor(model: ShipModel) -> float:
-    """S = (L/U) / :data:`REFERENCE_SHIP_TIME_S` (1 for the paper's ship)."""
-    p = model.particulars
+def time_scale_factor(ship) -> float:
+    """S = (L/U) / :data:`REFERENCE_SHIP_TIME_S` (1 for the paper's ship) of a ShipModel or its particulars."""
+    p = getattr(ship, "particulars", ship)
     return (p.length_m / p.speed_mps) / REFERENCE_SHIP_TIME_S
+
+
+def time_scaled_noise(noise, particulars):
+    """The eq-27 noise ``noise`` (given for the paper's ship) in the time of the hull ``particulars``.
+
+    :meth:`adpilot.plant.disturbance.WhiteNoise.time_scaled` with this hull's factor and speed ratio:
+    what ``time_scale = "ship"`` does to a run's disturbance.
+    """
+    from .particulars import PAPER_SHIP
+
+    return noise.time_scaled(time_scale_factor(particulars), particulars.speed_mps / PAPER_SHIP.speed_mps)
 
 
 def time_scales(model: ShipModel) -> ShipTimeScales:
@@ -121,7 +133,7 @@ def time_scales(model: ShipModel) -> ShipTimeScales:
     unstable = [float(x.real) for x in ev if x.real > 0.0]
     return ShipTimeScales(
         ship_time_s=p.length_m / p.speed_mps,
-        factor=time_scale_factor(model),
+        factor=time_scale_factor(p),
         fastest_mode_s=fastest,
         slowest_mode_s=slowest,
         unstable_pole_time_s=1.0 / max(unstable) if unstable else math.inf,
