@@ -15,6 +15,7 @@ from ..errors import ConfigError, check_in_range, short_repr
 
 __all__: list[str] = []
 
+
 class _UsageError(Exception):
     pass
 
@@ -94,16 +95,26 @@ def _count(hi: int):
     return conv
 
 
-def _ship(path: str | None):
-    """The ship of ``--particulars``: a particulars file, or a fleet ship's name."""
-    from ..plant.ship import ShipModel, load_particulars
+def _ship_plant(path: str | None):
+    """The plant of ``--particulars``/``--ship``: a fleet or nonlinear hull's name, or a ship file."""
+    from ..plant.ship import ShipModel
     from ..plant.ship.fleet import FLEET
+    from ..plant.ship.nonlinear import NONLINEAR_HULLS, NonlinearShip, load_ship_file, nonlinear_hull, plant_of
 
     if path is None:
         return ShipModel()
     if path in FLEET:
         return ShipModel(FLEET[path])
-    return ShipModel(load_particulars(path))
+    if path in NONLINEAR_HULLS:
+        return NonlinearShip(nonlinear_hull(path))
+    return plant_of(load_ship_file(path))
+
+
+def _ship(path: str | None):
+    """The linear model of ``--particulars``: a fleet ship, a nonlinear hull's linearisation, or a file's."""
+    from ..plant.ship.nonlinear import control_model
+
+    return control_model(_ship_plant(path))
 
 
 def _rudder(name: str):

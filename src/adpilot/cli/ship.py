@@ -8,7 +8,7 @@ import math
 
 from .common import (
     _path,
-    _ship,
+    _ship_plant,
 )
 
 __all__ = ["cmd_ship", "register"]
@@ -18,10 +18,15 @@ def cmd_ship(args: argparse.Namespace) -> int:
     """``adpilot ship``: print the model."""
     from ..plant.actuator import rudder_for_ship
     from ..plant.ship.fleet import size_class
+    from ..plant.ship.nonlinear import NonlinearShip
     from ..plant.ship.timescale import time_scales
 
-    model = _ship(args.particulars)
+    plant = _ship_plant(args.particulars)
+    nonlinear = isinstance(plant, NonlinearShip)
+    model = plant.linearised if nonlinear else plant
     s = model.summary()
+    if nonlinear:
+        s["nonlinear"] = {k: v for k, v in plant.summary().items() if k != "linearised"}
     ts = time_scales(model)
     s["time_scales"] = ts.to_dict()
     s["size_class"] = size_class(model.particulars.length_m)
@@ -33,6 +38,15 @@ def cmd_ship(args: argparse.Namespace) -> int:
         return 0
     n = model.nomoto
     p = model.particulars
+    if nonlinear:
+        nl = s["nonlinear"]
+        rps = f", propeller {nl['propeller_rps']:.4g} rps (self-propulsion)" if nl["propeller_rps"] else ""
+        print(
+            f"Nonlinear hull {nl['name']!r} ({nl['model']}){rps}; "
+            f"straight-course trim v = {nl['trim']['v_mps']:.3g} m/s, "
+            f"rudder {nl['trim']['rudder_deg']:.3g}°. Below: its linearisation at the approach speed "
+            "(what linear-model controllers are given); `adpilot trials` runs the nonlinear model."
+        )
     print(
         f"Ship: L = {p.length_m:g} m, B = {p.beam_m:g} m, T = {p.draught_m:g} m, Cb = {p.block_coefficient:g}, "
         f"∇ = {p.displacement_m3:g} m³, V = {p.speed_mps:g} m/s, A_δ = {p.rudder_area_m2:g} m²"

@@ -90,7 +90,6 @@ QUICK_SHIPS = ("paper", "unstable", "usv-6")
 QUICK_MANOEUVRES = ("stbd-10", "port-90", "river-stbd")
 
 
-
 @dataclass(frozen=True)
 class BenchShip:
     """A hull of the benchmark and the conditions it is run under.

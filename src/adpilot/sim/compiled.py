@@ -38,6 +38,9 @@ from ..control.parallel import SELECTION_RULES, select_rudder_code
 from ..control.pid import pid_step
 from ..control.pid_nomoto import scheduled_pd_gains
 from ..plant.actuator import actuator_step
+from ..plant.ship.abkowitz import abkowitz_rates
+from ..plant.ship.mmg import mmg_rates
+from ..plant.ship.nonlinear import kinematics
 from .plant import leg_target, range_code
 
 __all__ = ["FAMILIES", "pack", "run_kernel", "supports", "unpack", "warm_start_fit", "warm_start_kernel"]
@@ -53,6 +56,9 @@ _sched = _jit(schedule_at)
 _select = _jit(select_rudder_code)
 _leg_target = _jit(leg_target)
 _range_code = _jit(range_code)
+_mmg_rates = _jit(mmg_rates)
+_abk_rates = _jit(abkowitz_rates)
+_kinematics = _jit(kinematics)
 
 #: controller family → kernel code
 FAMILIES = {"pid": 0, "adhdp": 1, "rbf": 2, "parallel": 3}
@@ -351,6 +357,9 @@ def run_kernel(
     xi,
     A,
     B,
+    pk,
+    pc,
+    x0,
     wn,
     psi0,
     ref,
@@ -382,7 +391,10 @@ def run_kernel(
     r_lim,
     info,
 ):
-    """One episode. Fills X (n+1, 3), cmd_out, app_out (n+1), diag and info; returns (n_run, stop, n_learn, div_k).
+    """One episode. Fills X (n+1, 3 or 6), cmd_out, app_out (n+1), diag and info; returns (n_run, stop, n_learn, div_k).
+
+    ``pk`` is the plant code (0: linear, ẋ = A x + B δ + w; 1: MMG; 2: the Mariner's polynomial
+    model, both with the packed constants ``pc`` and the state [v, r, ψ, u, x, y] from ``x0``).
 
     ``stop`` is 1 for a non-finite state (0: ran to the end); ``info`` gets [the leg's target at the
     stop, failed control periods, first failed step, control periods, the first range code
@@ -419,6 +431,13 @@ def run_kernel(
     v = 0.0
     r = 0.0
     psi = psi0
+    xs = np.zeros(6)
+    if pk != 0:
+        for i in range(6):
+            xs[i] = x0[i]
+            X[0, i] = x0[i]
+        v = x0[0]
+        r = x0[1]
     X[0, 0] = v
     X[0, 1] = r
     X[0, 2] = psi
@@ -530,6 +549,17 @@ def run_kernel(
                     phi[1, 0] * v + phi[1, 1] * r + gd[1] * applied + xi[j, 1],
                     phi[2, 0] * v + phi[2, 1] * r + phi[2, 2] * psi + gd[2] * applied + xi[j, 2],
                 )
+            elif pk != 0:
+                xs[0] = v
+                xs[1] = r
+                xs[2] = psi
+                _nl_rk4(pk, pc, wn[j], xs, applied, dt)
+                v = xs[0]
+                r = xs[1]
+                psi = xs[2]
+                X[j + 1, 3] = xs[3]
+                X[j + 1, 4] = xs[4]
+                X[j + 1, 5] = xs[5]
             else:
                 x[0] = v
                 x[1] = r
@@ -576,6 +606,44 @@ def _rk4(A, B, w, x, u, dt, _scratch):
         y[i] = x[i] + dt * k3[i]
     _f(A, B, w, y, u, k4)
     for i in range(3):
+        x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@_jit
+def _nl_f(pk, c, w, x, u, out):
+    # adpilot.plant.ship.nonlinear.NonlinearShip.derivatives: the same rate and kinematics functions
+    if pk == 1:
+        ud, vd, rd = _mmg_rates(c, x[3], x[0], x[1], u)
+    else:
+        ud, vd, rd = _abk_rates(c, x[3], x[0], x[1], u)
+    pd, xd, yd = _kinematics(x[3], x[0], x[1], x[2])
+    out[0] = vd + w[0]
+    out[1] = rd + w[1]
+    out[2] = pd + w[2]
+    out[3] = ud
+    out[4] = xd
+    out[5] = yd
+
+
+@_jit
+def _nl_rk4(pk, c, w, x, u, dt):
+    # adpilot.plant.integrate.rk4_step on a nonlinear plant's 6 states
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    y = np.empty(6)
+    _nl_f(pk, c, w, x, u, k1)
+    for i in range(6):
+        y[i] = x[i] + 0.5 * dt * k1[i]
+    _nl_f(pk, c, w, y, u, k2)
+    for i in range(6):
+        y[i] = x[i] + 0.5 * dt * k2[i]
+    _nl_f(pk, c, w, y, u, k3)
+    for i in range(6):
+        y[i] = x[i] + dt * k3[i]
+    _nl_f(pk, c, w, y, u, k4)
+    for i in range(6):
         x[i] = x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 

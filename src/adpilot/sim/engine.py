@@ -147,7 +147,14 @@ def simulate_compiled(
             controller.begin_episode(rng_ctrl)
     p = mod.pack(controller)
     n = pre.n
-    X = np.empty((n + 1, 3))
+    pk = int(getattr(ship, "code", 0))
+    if pk:
+        pc, x0 = np.asarray(ship.coef, dtype=float), ship.initial_state(float(scenario.initial_heading_rad))
+        A, B = np.zeros((3, 3)), np.zeros(3)
+    else:
+        pc, x0 = np.zeros(1), np.zeros(6)
+        A, B = np.asarray(ship.A, dtype=float), np.asarray(ship.B, dtype=float)
+    X = np.empty((n + 1, 6 if pk else 3))
     cmd = np.zeros(n + 1)
     app = np.zeros(n + 1)
     n_ctrl = -(-n // pre.m) + 1
@@ -165,8 +172,11 @@ def simulate_compiled(
         pre.phi,
         pre.gd,
         pre.xi,
-        np.asarray(ship.A, dtype=float),
-        np.asarray(ship.B, dtype=float),
+        A,
+        B,
+        pk,
+        pc,
+        x0,
         pre.w,
         float(scenario.initial_heading_rad),
         pre.reference,

@@ -52,10 +52,13 @@ def prepare(
     if integrator not in INTEGRATORS:
         raise ConfigError("simulation.integrator", integrator, f"must be one of {list(INTEGRATORS)}")
     n = check_run_size(scenario, dt, control_period_s)
-    if getattr(plant, "kind", None) == "linear" and hasattr(plant, "particulars"):
+    nonlinear = getattr(plant, "kind", "linear") != "linear"
+    if nonlinear and integrator == "zoh":
+        raise ConfigError("simulation.integrator", "zoh", "a nonlinear hull needs 'rk4' (the default for one)")
+    if hasattr(plant, "particulars"):
         from ..plant.ship.timescale import check_sampling
 
-        check_sampling(plant, dt, control_period_s)
+        check_sampling(plant.linearised if nonlinear else plant, dt, control_period_s)
     dt = float(dt)
     m = round(control_period_s / dt)
     ref = setpoint_schedule(scenario, dt, n)
@@ -111,6 +114,14 @@ class Episode:
         self.r = [0.0] * (self.n + 1)
         self.psi = [0.0] * (self.n + 1)
         self.psi[0] = scenario.initial_heading_rad
+        #: A nonlinear plant's further states [u, x, y] (None for the linear plant).
+        self.extra: list[list[float]] | None = None
+        if getattr(plant, "kind", "linear") != "linear":
+            x0 = plant.initial_state(scenario.initial_heading_rad)
+            self.v[0], self.r[0] = float(x0[0]), float(x0[1])
+            self.extra = [[0.0] * (self.n + 1) for _ in range(3)]
+            for i in range(3):
+                self.extra[i][0] = float(x0[3 + i])
         self.cmd = [0.0] * (self.n + 1)
         self.applied_rudder = [0.0] * (self.n + 1)
         self.k = 0
@@ -122,6 +133,8 @@ class Episode:
         if scenario.change is not None:
             from ..plant.ship.model import ShipModel
 
+            if self.extra is not None:
+                raise ConfigError("scenario.change", scenario.change.t_s, "a nonlinear hull cannot change mid-run")
             plant2 = ShipModel(scenario.change.apply(plant.particulars))
             self._kc = round(scenario.change.t_s / self.dt)
             phi2, gd2, gw2 = discretise(plant2, self.dt) if integrator == "zoh" else (np.eye(3), np.zeros(3), None)
@@ -173,6 +186,9 @@ class Episode:
             (p00, p01, _), (p10, p11, _), (p20, p21, p22) = phi
             g0, g1, g2 = gd
             xi0, xi1, xi2 = xi
+        if self.extra is not None:
+            self._advance_nonlinear(command, stop)
+            return
         for j in range(k, stop):
             if j == self._kc and self._changed is not None and plant is self.plant:
                 plant = self._changed[0]
@@ -199,9 +215,33 @@ class Episode:
         self.applied = applied
         self.k = stop
 
+    def _advance_nonlinear(self, command: float, stop: int) -> None:
+        """:meth:`advance` on a nonlinear plant: RK4 of its 6 states ``[v, r, ψ, u, x, y]``."""
+        rud = self.rudder
+        amax, rmax, tau = rud.max_angle_rad, rud.max_rate_radps, rud.servo_time_constant_s
+        dt, applied, k, plant = self.dt, self.applied, self.k, self.plant
+        ue, xe, ye = self.extra  # type: ignore[misc]
+        x = np.array([self.v[k], self.r[k], self.psi[k], ue[k], xe[k], ye[k]])
+        for j in range(k, stop):
+            applied = command if rud.unlimited else actuator_step(applied, command, dt, amax, rmax, tau)
+            self.cmd[j] = command
+            self.applied_rudder[j] = applied
+            wj = self.w[j]
+            x = rk4_step(lambda xx, uu, _w=wj: plant.derivatives(xx, uu, _w), x, applied, dt)
+            self.v[j + 1], self.r[j + 1], self.psi[j + 1] = float(x[0]), float(x[1]), float(x[2])
+            ue[j + 1], xe[j + 1], ye[j + 1] = float(x[3]), float(x[4]), float(x[5])
+        self.applied = applied
+        self.k = stop
+
     def arrays(self, n_run: int) -> tuple[np.ndarray, ...]:
-        """(states, reference, rudder_cmd, rudder) of the first ``n_run`` steps (last sample repeated)."""
-        X = np.column_stack([self.v[: n_run + 1], self.r[: n_run + 1], self.psi[: n_run + 1]])
+        """(states, reference, rudder_cmd, rudder) of the first ``n_run`` steps (last sample repeated).
+
+        States are [v, r, ψ] (linear plant) or [v, r, ψ, u, x, y] (nonlinear plant).
+        """
+        cols = [self.v[: n_run + 1], self.r[: n_run + 1], self.psi[: n_run + 1]]
+        if self.extra is not None:
+            cols += [e[: n_run + 1] for e in self.extra]
+        X = np.column_stack(cols)
         cmd = np.array(self.cmd[: n_run + 1])
         app = np.array(self.applied_rudder[: n_run + 1])
         if n_run > 0:

@@ -85,7 +85,7 @@ def run_config(
     return {
         "seed": int(seed),
         "simulation": {"dt_s": float(dt), "integrator": integrator},
-        "ship": plant.particulars.to_dict(),
+        "ship": plant.hull.to_dict() if hasattr(plant, "hull") else plant.particulars.to_dict(),
         "rudder": rudder.to_dict(),
         "disturbance": disturbance.to_dict(),
         "scenario": scenario.to_dict(),

@@ -37,7 +37,8 @@ from typing import Any
 from ..errors import ConfigError, short_repr
 from ..plant.actuator import RUDDER_PRESETS, RudderLimits
 from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
-from ..plant.ship import PAPER_SHIP, ShipModel, ShipParticulars, load_particulars, particulars_from_mapping
+from ..plant.ship import PAPER_SHIP, ShipModel, ShipParticulars
+from ..plant.ship.nonlinear import NonlinearHull, NonlinearShip, control_model, plant_of, ship_from_mapping
 from .plant import INTEGRATORS, check_run_size, check_seed
 from .scenarios import SCENARIOS, Scenario, get_scenario, scenario_from_mapping
 
@@ -125,11 +126,14 @@ def resolve_mapping(data: Any, where: str = "run") -> dict[str, Any]:
         from pathlib import Path
 
         from ..plant.ship.fleet import FLEET, fleet_ship
+        from ..plant.ship.nonlinear import NONLINEAR_HULLS, load_ship_file, nonlinear_hull
 
-        if ship in FLEET or not (ship.endswith(".toml") or Path(ship).exists()):
+        if ship in NONLINEAR_HULLS:
+            ship = nonlinear_hull(ship).to_dict()
+        elif ship in FLEET or not (ship.endswith(".toml") or Path(ship).exists()):
             ship = fleet_ship(ship).to_dict()
         else:
-            ship = load_particulars(ship).to_dict()
+            ship = load_ship_file(ship).to_dict()
     out["ship"] = copy.deepcopy(ship)
     rudder = out.get("rudder", "unlimited")
     if isinstance(rudder, str):
@@ -192,14 +196,19 @@ def apply_overrides(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str
 
 
 @functools.lru_cache(maxsize=64)
-def _plant(ship: ShipParticulars) -> ShipModel:
-    return ShipModel(ship)
+def _plant(ship: ShipParticulars | NonlinearHull) -> ShipModel | NonlinearShip:
+    return plant_of(ship)
+
+
+def _model(ship: ShipParticulars | NonlinearHull) -> ShipModel:
+    """The linear model controllers are given (a nonlinear hull's linearisation)."""
+    return control_model(_plant(ship))
 
 
 @functools.lru_cache(maxsize=64)
-def _template(controller_json: str, ship: ShipParticulars, rudder: RudderLimits):
+def _template(controller_json: str, ship: ShipParticulars | NonlinearHull, rudder: RudderLimits):
     """The controller built once per (table, ship, rudder); runs get deep copies (building parses the table)."""
-    plant = _plant(ship)
+    plant = _model(ship)
     ctrl = json.loads(controller_json)
     if "saved" in ctrl:
         from ..control.saved import load_controller
@@ -261,7 +270,7 @@ class RunSpec:
 
     controller_json: str
     scenario: Scenario = field(default_factory=lambda: SCENARIOS["turn-90"])
-    ship: ShipParticulars = PAPER_SHIP
+    ship: ShipParticulars | NonlinearHull = PAPER_SHIP
     rudder: RudderLimits = field(default_factory=lambda: RUDDER_PRESETS["unlimited"])
     disturbance: WhiteNoise = field(default_factory=lambda: DISTURBANCE_PRESETS["default"])
     dt_s: float = 0.01
@@ -278,7 +287,9 @@ class RunSpec:
         # builds (and caches) the controller once: validates the table against this ship and rudder
         ctrl = _template(self.controller_json, self.ship, self.rudder)
         check_run_size(self.scenario, self.dt_s, ctrl.context.control_period_s)
-        check_sampling(_plant(self.ship), self.dt_s, ctrl.context.control_period_s)
+        if self.integrator == "zoh" and isinstance(self.ship, NonlinearHull):
+            raise ConfigError("simulation.integrator", "zoh", "a nonlinear hull needs 'rk4' (the default for one)")
+        check_sampling(_model(self.ship), self.dt_s, ctrl.context.control_period_s)
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
@@ -298,7 +309,7 @@ class RunSpec:
         if sim:
             data["simulation"] = sim
         for k, v in parts.items():
-            if isinstance(v, ShipParticulars):
+            if isinstance(v, (ShipParticulars, NonlinearHull)):
                 v = v.to_dict()
             elif isinstance(v, (RudderLimits, WhiteNoise, Scenario)):
                 v = v.to_dict()
@@ -318,11 +329,11 @@ class RunSpec:
         dt = sim.get("dt_s", 0.01)
         if isinstance(dt, bool) or not isinstance(dt, (int, float)):
             raise ConfigError("simulation.dt_s", dt, "must be a number [s]")
-        integ = sim.get("integrator", "zoh")
+        ship = ship_from_mapping(d["ship"], where="ship")
+        integ = sim.get("integrator", "rk4" if isinstance(ship, NonlinearHull) else "zoh")
         time_scale = sim.get("time_scale", "as-given")
         if time_scale not in TIME_SCALES:
             raise ConfigError("simulation.time_scale", short_repr(time_scale), f"must be one of {list(TIME_SCALES)}")
-        ship = particulars_from_mapping(d["ship"], where="ship")
         r = d["rudder"]
         if not isinstance(r, dict):
             raise ConfigError("rudder", r, "must be a preset name or a table")
@@ -368,17 +379,17 @@ class RunSpec:
         else:
             from ..control.registry import controller_from_mapping
 
-            ctrl = controller_from_mapping(ctrl, ShipModel(ship), rudder).config()
+            ctrl = controller_from_mapping(ctrl, _model(ship), rudder).config()
         factor = None
         if time_scale == "ship":
             from ..control.timing import scale_controller_table
             from ..plant.ship.timescale import time_scale_factor, time_scaled_noise
 
-            factor = time_scale_factor(_plant(ship))
+            factor = time_scale_factor(_model(ship))
             ctrl = scale_controller_table(ctrl, factor)
             dt = float(dt) * factor
             _check_scaled(dt, ctrl, factor)
-            dist = time_scaled_noise(dist, ship)
+            dist = time_scaled_noise(dist, _model(ship).particulars)
         return cls(
             controller_json=_json(ctrl),
             scenario=scenario,
@@ -408,9 +419,13 @@ class RunSpec:
         object.__setattr__(new, "seed", check_seed(seed))
         return new
 
-    def plant(self) -> ShipModel:
-        """The ship model."""
+    def plant(self) -> ShipModel | NonlinearShip:
+        """The plant the engines step (a :class:`ShipModel`, or a :class:`NonlinearShip`)."""
         return _plant(self.ship)
+
+    def control_model(self) -> ShipModel:
+        """The linear model the controllers are given (a nonlinear hull's linearisation)."""
+        return _model(self.ship)
 
     def build_controller(self, plant: ShipModel | None = None):
         """A fresh controller whose context comes from this spec's ship and rudder (``plant`` is ignored)."""

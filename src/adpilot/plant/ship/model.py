@@ -86,9 +86,24 @@ class ShipModel:
     B: np.ndarray = field(init=False, repr=False)
     #: Plant kind for the engines (:class:`adpilot.sim.plant.Plant`).
     kind: str = field(default="linear", init=False, repr=False)
+    #: Where A and B come from: "clarke" (eqs 24–26) or e.g. "linearised kvlcc2-mmg".
+    source: str = field(default="clarke", repr=False, compare=False)
+    _matrices: tuple | None = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def from_matrices(cls, particulars: ShipParticulars, A: np.ndarray, B: np.ndarray, source: str) -> ShipModel:
+        """A linear model with given A (3×3 over [v, r, ψ]) and B (3,), e.g. a nonlinear hull's linearisation."""
+        A = np.array(A, dtype=float).reshape(3, 3)
+        B = np.array(B, dtype=float).reshape(3)
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+            raise ConfigError("ship", source, "the linear model has non-finite coefficients")
+        return cls(particulars, source=source, _matrices=(A, B))
 
     def __post_init__(self) -> None:
-        A, B = state_space_closed_form(self.particulars)
+        if self._matrices is not None:
+            A, B = (np.array(x, dtype=float) for x in self._matrices)
+        else:
+            A, B = state_space_closed_form(self.particulars)
         A.setflags(write=False)
         B.setflags(write=False)
         object.__setattr__(self, "A", A)
@@ -115,6 +130,8 @@ class ShipModel:
 
         The hull is straight-line (dynamically) stable iff C' > 0 (Abkowitz).
         """
+        if self.source != "clarke":  # det of the sway-yaw block, in the same sign as C' (stable: > 0)
+            return float(np.linalg.det(self.A[:2, :2]))
         d = clarke_derivatives(self.particulars)
         return d.Yv * (d.Nr - d.m * d.xg) - d.Nv * (d.Yr - d.m)
 
@@ -125,6 +142,8 @@ class ShipModel:
         False means the Clarke regressions are used far outside their range (e.g. a very wide,
         deep barge): the model is then not physical, although A and B can still be computed.
         """
+        if self.source != "clarke":
+            return True
         d = clarke_derivatives(self.particulars)
         mxg = d.m * d.xg
         M = np.array([[d.m - d.Yv_dot, mxg - d.Yr_dot], [mxg - d.Nv_dot, d.Iz - d.Nr_dot]])
@@ -188,4 +207,5 @@ class ShipModel:
             + ("positive" if self.rudder_sign > 0 else "negative")
             + " heading (from b2, the rudder's direct effect on the yaw rate)",
             "particulars": self.particulars.to_dict(),
+            "source": self.source,
         }

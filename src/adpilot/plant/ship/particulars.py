@@ -157,6 +157,7 @@ PAPER_SHIP = ShipParticulars(
     rudder_area_m2=38.0,
 )
 
+
 def scaled_paper_ship(length_m: float, speed_mps: float) -> ShipParticulars:
     """The paper's hull (Table 1) scaled geometrically to ``length_m``, sailing at ``speed_mps``.
 
