@@ -26,8 +26,20 @@ def test_no_top_level_module_is_a_layer_in_disguise():
 
     top = {m.name for m in __import__("pkgutil").iter_modules(adpilot.__path__)}
     assert top == {
-        "_compat", "cli", "config", "control", "envs", "errors", "experiments", "io", "metrics", "plant",
-        "report", "sim", "simulate", "__main__",
+        "_compat",
+        "cli",
+        "config",
+        "control",
+        "envs",
+        "errors",
+        "experiments",
+        "io",
+        "metrics",
+        "plant",
+        "report",
+        "sim",
+        "simulate",
+        "__main__",
     }
 
 

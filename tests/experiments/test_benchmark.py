@@ -37,9 +37,7 @@ def test_the_cells_are_every_ship_times_every_manoeuvre():
 def test_ships_from_files_get_their_own_time_and_rudder_class(tmp_path):
     big = tmp_path / "vlcc.toml"
     p = FLEET["kvlcc2"]
-    big.write_text(
-        "[ship]\n" + "\n".join(f"{k} = {v!r}" for k, v in p.to_dict().items() if k not in ("xg_m",)) + "\n"
-    )
+    big.write_text("[ship]\n" + "\n".join(f"{k} = {v!r}" for k, v in p.to_dict().items() if k not in ("xg_m",)) + "\n")
     ships = bm.parse_ships(f"paper,{big}")
     assert [s.name for s in ships] == ["paper", "vlcc"]
     assert ships[0].rudder == "fast" and ships[0].time_scale == "as-given" and ships[0].size_class == "medium"
@@ -75,15 +73,31 @@ def test_leaderboard_counts_failed_and_diverged_runs_and_groups_size_classes(tmp
     plan = bm.benchmark_plan(cells, ("pid-tuned",), 3, {})
     legs = [{"settling_time_s": 30.0, "overshoot_cmd_pct": 1.0, "iae_rad_s": 1.0, "rudder_travel_deg": 10.0}]
     runs = [
-        {"params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"}, "status": "ok", "legs": legs,
-         "events": []},
-        {"params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"}, "status": "ok", "legs": legs,
-         "events": ["controller-failure at t = 1.000 s: MPC QP failed (in 1 of 600 control periods)"]},
-        {"params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"}, "status": "failed",
-         "legs": [], "events": []},
+        {
+            "params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"},
+            "status": "ok",
+            "legs": legs,
+            "events": [],
+        },
+        {
+            "params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"},
+            "status": "ok",
+            "legs": legs,
+            "events": ["controller-failure at t = 1.000 s: MPC QP failed (in 1 of 600 control periods)"],
+        },
+        {
+            "params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"},
+            "status": "failed",
+            "legs": [],
+            "events": [],
+        },
     ] + [
-        {"params": {"controller": "pid-tuned", "ship": "usv-6", "manoeuvre": "stbd-10"}, "status": "diverged",
-         "legs": legs, "events": ["diverged at t = 2.000 s: lost the heading"]}
+        {
+            "params": {"controller": "pid-tuned", "ship": "usv-6", "manoeuvre": "stbd-10"},
+            "status": "diverged",
+            "legs": legs,
+            "events": ["diverged at t = 2.000 s: lost the heading"],
+        }
     ] * 3
     bounds = {"paper:10": 20.0, "usv-6:10": 3.0}
     rows = cell_rows(plan, runs, bounds, cells)

@@ -211,9 +211,16 @@ def test_seed_offset_and_aggregate_choose_what_the_cost_is_over():
     assert _cost(runs, *args)[0] == pytest.approx(max(costs))
     assert _cost(runs, *args, aggregate="median")[0] == pytest.approx(sorted(costs)[1])
     assert _cost(runs, *args, aggregate="mean")[0] == pytest.approx(sum(costs) / 3)
-    res = tune_pid(sc, start=cfg, n_seeds=3, seed_offset=7, maxiter=1, popsize=1, quiet=True, **{
-        k: v for k, v in kw.items() if k != "disturbance"
-    })
+    res = tune_pid(
+        sc,
+        start=cfg,
+        n_seeds=3,
+        seed_offset=7,
+        maxiter=1,
+        popsize=1,
+        quiet=True,
+        **{k: v for k, v in kw.items() if k != "disturbance"},
+    )
     assert res.start_cost == pytest.approx(max(costs))  # the start was scored on seeds 7, 8, 9
     with pytest.raises(ConfigError, match="aggregate"):
         tune_pid(sc, aggregate="best", quiet=True, **{k: v for k, v in kw.items() if k != "disturbance"})

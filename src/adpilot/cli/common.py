@@ -97,17 +97,9 @@ def _count(hi: int):
 
 def _ship_plant(path: str | None):
     """The plant of ``--particulars``/``--ship``: a fleet or nonlinear hull's name, or a ship file."""
-    from ..plant.ship import ShipModel
-    from ..plant.ship.fleet import FLEET
-    from ..plant.ship.nonlinear import NONLINEAR_HULLS, NonlinearShip, load_ship_file, nonlinear_hull, plant_of
+    from ..plant.ship.nonlinear import plant_by_name
 
-    if path is None:
-        return ShipModel()
-    if path in FLEET:
-        return ShipModel(FLEET[path])
-    if path in NONLINEAR_HULLS:
-        return NonlinearShip(nonlinear_hull(path))
-    return plant_of(load_ship_file(path))
+    return plant_by_name(path)
 
 
 def _ship(path: str | None):

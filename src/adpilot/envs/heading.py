@@ -41,8 +41,8 @@ from ..control.observation import ObservationSpec, observation_vector
 from ..errors import ConfigError
 from ..plant.actuator import rudder_preset
 from ..plant.disturbance import disturbance_preset
-from ..plant.ship import ShipModel, load_particulars
-from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, fleet_ship
+from ..plant.ship.fleet import ORIGINAL_FLEET, fleet_ship
+from ..plant.ship.nonlinear import NONLINEAR_HULLS, plant_by_name
 from ..sim.episode import Episode, build_result
 from ..sim.plant import MAX_SEED, check_run_size, spawn_generators
 from ..sim.scenarios import Scenario, get_scenario, random_scenario
@@ -113,12 +113,7 @@ class HeadingControlEnv(gym.Env):
         random_ships: bool = False,
         ships: tuple[str, ...] | None = None,
     ) -> None:
-        if particulars is None:
-            self.ship = ShipModel()
-        elif particulars in FLEET:
-            self.ship = ShipModel(FLEET[particulars])
-        else:
-            self.ship = ShipModel(load_particulars(particulars))
+        self.ship = plant_by_name(particulars)
         self.ship_name = particulars or "paper"
         self.rudder = rudder_preset(rudder)
         self.noise = disturbance_preset(disturbance)
@@ -136,7 +131,8 @@ class HeadingControlEnv(gym.Env):
         self.random_ships = bool(random_ships)
         self.ships = tuple(ships) if ships else ORIGINAL_FLEET
         for s in self.ships:
-            fleet_ship(s)
+            if s not in NONLINEAR_HULLS:
+                fleet_ship(s)
         self.scenario = (
             self._random_scenario(np.random.default_rng(0)) if self.random_setpoints else get_scenario(scenario)
         )
@@ -166,13 +162,14 @@ class HeadingControlEnv(gym.Env):
         super().reset(seed=seed)
         if self.random_ships:
             self.ship_name = self.ships[int(self.np_random.integers(len(self.ships)))]
-            self.ship = ShipModel(FLEET[self.ship_name])
+            self.ship = plant_by_name(self.ship_name)
         if self.random_setpoints:
             self.scenario = self._random_scenario(self.np_random)
         ep_seed = seed if seed is not None else int(self.np_random.integers(0, MAX_SEED))
         rng_noise, _ = spawn_generators(ep_seed, 2)  # the same split as simulate(seed=ep_seed)
+        integrator = "zoh" if self.ship.kind == "linear" else "rk4"
         self._episode = Episode(
-            self.ship, self.scenario, self.rudder, self.noise, self.dt, self.control_period_s, "zoh", rng_noise
+            self.ship, self.scenario, self.rudder, self.noise, self.dt, self.control_period_s, integrator, rng_noise
         )
         self._integral = 0.0
         self._leg_step = self._step_of_leg(0)

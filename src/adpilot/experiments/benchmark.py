@@ -146,6 +146,10 @@ def _bound_key(hull: BenchShip, step_deg: float) -> dict[str, Any]:
     if hull.factor != 1.0:  # the grid, tail and tolerance in the ship's time (keys of the others unchanged)
         key["time_factor"] = hull.factor
         key["tail_start_s"] = BOUND_TAIL_S * hull.factor
+    if hull.nonlinear:  # recomputed when CasADi is installed (or removed)
+        from .bound_nonlinear import casadi_available
+
+        key["bound"] = "nonlinear-ipopt" if casadi_available() else "linearised-lp"
     return key
 
 
@@ -160,17 +164,56 @@ def _compute_bound(item: tuple[BenchShip, float]) -> dict[str, Any]:
     from .bound import min_time_settle_in_band
 
     hull, step = item
-    m = ShipModel(hull.particulars)
     lim = RUDDER_PRESETS[hull.rudder]
     f = hull.factor
     t0 = time.monotonic()
     kw: dict[str, Any] = {}
     if f != 1.0:
         kw = {"grid_s": BOUND_GRID_S * f, "t_max": 2000.0 * f, "tol": BOUND_TOL_S * f, "tail_start_s": BOUND_TAIL_S * f}
+    if hull.nonlinear:
+        return _compute_nonlinear_bound(hull, step, lim, kw, t0)
+    m = ShipModel(hull.particulars)
     r = min_time_settle_in_band(
         m.A, m.B, 0.0, math.radians(step), lim.max_angle_rad, lim.max_rate_radps, band=BAND, **kw
     )
     return {"settle_in_band_s": r.time_s, "tail_s": r.tail_s, "wall_s": time.monotonic() - t0}
+
+
+def _compute_nonlinear_bound(hull: BenchShip, step: float, lim, kw: dict[str, Any], t0: float) -> dict[str, Any]:
+    """The bound of a nonlinear hull: on the nonlinear model (CasADi/IPOPT), else its linearisation's LP.
+
+    Which one was used, and why, is kept in the entry (``kind``, ``status``) and shown by the leaderboard.
+    """
+    from ..plant.ship.nonlinear import NonlinearShip
+    from .bound import min_time_settle_in_band
+    from .bound_nonlinear import casadi_available, min_time_settle_in_band_nonlinear
+
+    plant = NonlinearShip(hull.particulars)
+    args = (plant, 0.0, math.radians(step), lim.max_angle_rad, lim.max_rate_radps)
+    if casadi_available():
+        nb = min_time_settle_in_band_nonlinear(*args, band=BAND, **kw)
+        if nb.ok:
+            return {
+                "settle_in_band_s": nb.time_s,
+                "tail_s": nb.tail_s,
+                "kind": "nonlinear",
+                "status": nb.status,
+                "linearised_s": nb.linearised_s,
+                "wall_s": time.monotonic() - t0,
+            }
+        why = nb.status
+    else:
+        why = "CasADi is not installed (pip install 'adpilot[nonlinear]')"
+    lin = plant.linearised
+    r = min_time_settle_in_band(lin.A, lin.B, *args[1:], band=BAND, **kw)
+    return {
+        "settle_in_band_s": r.time_s,
+        "tail_s": r.tail_s,
+        "kind": "linearised",
+        "status": f"the linearised model's LP bound: {why}",
+        "linearised_s": r.time_s,
+        "wall_s": time.monotonic() - t0,
+    }
 
 
 def _cached(need, lookup, compute, store, what: str, workers: int, quiet: bool) -> dict:
@@ -217,8 +260,8 @@ def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: 
         return res["settle_in_band_s"]
 
     hulls = {c.ship: c.hull for c in cells}
-    need = [(hulls[n], s) for n, s in sorted({(c.ship, s) for c in cells for s in c.steps_deg()})]
-    what = f"computing {{n}} time-optimal bound(s) (LP, cached in {path})"
+    need = [(hulls[n], s) for n, s in sorted({(c.ship, s) for c in cells for s in c.bound_steps_deg()})]
+    what = f"computing {{n}} time-optimal bound(s) (LP; IPOPT on a nonlinear hull; cached in {path})"
     got = _cached(need, lookup, _compute_bound, store, what, workers, quiet)
     return {f"{hull.name}:{step:g}": v for (hull, step), v in got.items()}
 
@@ -271,7 +314,7 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
     from ..control.registry import CONTROLLER_PRESETS
     from ..control.timing import scale_controller_table
     from ..plant.disturbance import DISTURBANCE_PRESETS
-    from ..plant.ship import ShipModel
+    from ..plant.ship.nonlinear import plant_of
     from ..plant.ship.timescale import time_scaled_noise
     from .tune import tune_pid
 
@@ -279,7 +322,7 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
     f = hull.factor
     noise = DISTURBANCE_PRESETS[hull.disturbance]  # as the runs have it: in the ship's time if it runs in it
     if hull.time_scale == "ship":
-        noise = time_scaled_noise(noise, hull.particulars)
+        noise = time_scaled_noise(noise, hull.dims)
     _, params, period = CONTROLLER_PRESETS["pid-tuned"]  # its options and period; the gains from pid-nomoto
     start_table = scale_controller_table({"type": "pid", "control_period_s": period, **params}, f)
     start_table.pop("type")
@@ -294,7 +337,7 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
     t0 = time.monotonic()
     res = tune_pid(
         _scaled_scenario(_turn("tune", step), f),
-        ship=ShipModel(hull.particulars),
+        ship=plant_of(hull.particulars),
         rudder=RUDDER_PRESETS[hull.rudder],
         objective=TUNE_SETTINGS["objective"],
         max_overshoot_pct=TUNE_SETTINGS["max_overshoot_pct"],

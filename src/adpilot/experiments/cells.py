@@ -15,7 +15,8 @@ from typing import Any
 from ..errors import ConfigError
 from ..plant.actuator import RUDDER_PRESETS, rudder_for_ship
 from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, size_class
-from ..plant.ship.particulars import ShipParticulars, load_particulars
+from ..plant.ship.nonlinear import NONLINEAR_HULLS, NonlinearHull, load_ship_file, nonlinear_hull
+from ..plant.ship.particulars import ShipParticulars
 from ..plant.ship.timescale import time_scale_factor
 from ..sim.scenarios import Scenario
 from ..sim.spec import RunSpec
@@ -23,9 +24,11 @@ from ..sim.spec import RunSpec
 __all__ = [
     "BAND",
     "BENCH_DT_S",
+    "BENCH_FLEET",
     "BENCH_RUDDER",
     "DISTURBANCES",
     "MANOEUVRES",
+    "NONLINEAR_FLEET",
     "QUICK_MANOEUVRES",
     "QUICK_SEEDS",
     "QUICK_SHIPS",
@@ -85,6 +88,11 @@ VALIDATION_MANOEUVRES: dict[str, Scenario] = {
     "port-60": _turn("port-60", -60.0),
 }
 
+#: The nonlinear hulls of the benchmark (issue 17): the MMG tanker and the Mariner's polynomial model.
+NONLINEAR_FLEET = ("kvlcc2-mmg", "mariner-nl")
+#: Every ship of the benchmark: the linear fleet and the nonlinear hulls.
+BENCH_FLEET = (*FLEET, *NONLINEAR_FLEET)
+
 #: The quick benchmark (CI): two ships, three manoeuvres.
 QUICK_SHIPS = ("paper", "unstable", "usv-6")
 QUICK_MANOEUVRES = ("stbd-10", "port-90", "river-stbd")
@@ -98,7 +106,8 @@ class BenchShip:
     ----------
     name : str
         Its name on the leaderboard (a fleet name, or a particulars file's stem).
-    particulars : ShipParticulars
+    particulars : ShipParticulars or NonlinearHull
+        The run's ship: particulars (the linear model of eqs 24–26) or a nonlinear hull.
     rudder : str
         Rudder preset (``fast`` for the original nine ships; the class rule for the others).
     time_scale : {"as-given", "ship"}
@@ -110,7 +119,7 @@ class BenchShip:
     """
 
     name: str
-    particulars: ShipParticulars
+    particulars: ShipParticulars | NonlinearHull
     rudder: str = BENCH_RUDDER
     time_scale: str = "as-given"
     disturbance: str = "default"
@@ -118,12 +127,23 @@ class BenchShip:
     @property
     def factor(self) -> float:
         """What the benchmark's times are multiplied by: (L/U)/20 s in ship time, else 1."""
-        return time_scale_factor(self.particulars) if self.time_scale == "ship" else 1.0
+        return time_scale_factor(self.dims) if self.time_scale == "ship" else 1.0
+
+    @property
+    def dims(self) -> ShipParticulars:
+        """The main particulars (a nonlinear hull's too): length, speed, the time scale."""
+        p = self.particulars
+        return p.ship_particulars if isinstance(p, NonlinearHull) else p
+
+    @property
+    def nonlinear(self) -> bool:
+        """True for a nonlinear hull (its bounds are signed: port and starboard differ)."""
+        return isinstance(self.particulars, NonlinearHull)
 
     @property
     def size_class(self) -> str:
         """``small``, ``medium`` or ``large`` (:func:`adpilot.plant.ship.fleet.size_class`)."""
-        return size_class(self.particulars.length_m)
+        return size_class(self.dims.length_m)
 
 
 def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default") -> BenchShip:
@@ -138,21 +158,27 @@ def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default
     if disturbance not in DISTURBANCES:
         raise ConfigError("--disturbance", disturbance, f"must be one of {list(DISTURBANCES)} (none: calm water)")
     d = disturbance
+    if name in NONLINEAR_HULLS:
+        h = nonlinear_hull(name)
+        return BenchShip(name, h, rudder or rudder_for_ship(h.length_m, h.speed_mps), "ship", d)
     if name in FLEET:
         p = FLEET[name]
         if name in ORIGINAL_FLEET:
             return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given", d)
         return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
     if not (name.endswith(".toml") or Path(name).is_file()):
-        raise ConfigError("--ships", name, f"unknown ship; allowed: {sorted(FLEET)} or a particulars .toml file")
-    p = load_particulars(name)
-    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
+        raise ConfigError(
+            "--ships", name, f"unknown ship; allowed: {sorted(BENCH_FLEET)}, a particulars or nonlinear-hull .toml file"
+        )
+    p = load_ship_file(name)
+    dims = p.ship_particulars if isinstance(p, NonlinearHull) else p
+    return BenchShip(Path(name).stem, p, rudder or rudder_for_ship(dims.length_m, dims.speed_mps), "ship", d)
 
 
 def parse_ships(text: str | None, rudder: str | None = None, disturbance: str = "default") -> list[BenchShip]:
     """``--ships a,b,FILE.toml`` (default: the whole fleet), each with its conditions (:func:`bench_ship`)."""
     if text is None:
-        return [bench_ship(n, rudder, disturbance) for n in FLEET]
+        return [bench_ship(n, rudder, disturbance) for n in BENCH_FLEET]
     items = [x.strip() for x in text.split(",")]
     if not items or any(not x for x in items):
         raise ConfigError("--ships", text, "must be a comma-separated list of fleet names or particulars files")
@@ -202,6 +228,22 @@ class BenchCell:
             prev = target
         return out
 
+    def bound_steps_deg(self) -> list[float]:
+        """The step of each leg as its bound is keyed [deg].
+
+        |step| on a linear hull (its bound is symmetric), the signed step on a nonlinear one (port
+        and starboard turns differ).
+        """
+        if not self.hull.nonlinear:
+            return self.steps_deg()
+        sc = self.scenario
+        prev = sc.initial_heading_rad
+        out = []
+        for _, _, target in sc.legs:
+            out.append(round(math.degrees(target - prev), 9))
+            prev = target
+        return out
+
     def spec(self, controller: Any, seed: int = 0) -> RunSpec:
         """The cell's run of ``controller`` with ``seed`` (:func:`bench_spec`)."""
         return bench_spec(controller, self.scenario, self.hull, seed)
@@ -236,6 +278,6 @@ def default_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> 
     ``ships`` replaces the fleet (``--ships``).
     """
     if ships is None:
-        ships = [bench_ship(s) for s in (QUICK_SHIPS if quick else tuple(FLEET))]
+        ships = [bench_ship(s) for s in (QUICK_SHIPS if quick else BENCH_FLEET)]
     mans = QUICK_MANOEUVRES if quick else tuple(MANOEUVRES)
     return [BenchCell(s.name, m, s) for s in ships for m in mans]

@@ -86,7 +86,7 @@ def score_controller(
         controller = controller.frozen_copy()
     per_cell = []
     for cell in cells:
-        bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.steps_deg())
+        bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.bound_steps_deg())
         ms = []
         for seed in seeds:
             if live:

@@ -98,7 +98,12 @@ def pid_spec(
 
     table = {"type": "pid", "control_period_s": control_period_s, **config_to_dict(cfg)}
     return RunSpec.create(
-        table, scenario=scenario, ship=ship.particulars, rudder=rudder, disturbance=disturbance, dt_s=dt
+        table,
+        scenario=scenario,
+        ship=getattr(ship, "hull", ship.particulars),  # a nonlinear plant: its hull
+        rudder=rudder,
+        disturbance=disturbance,
+        dt_s=dt,
     )
 
 

@@ -104,7 +104,7 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
     for point in plan.points:
         p = point.params
         cell = by_cell[f"{p['ship']}/{p['manoeuvre']}"]
-        bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.steps_deg())
+        bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.bound_steps_deg())
         mine = runs.get((p["controller"], cell.name), [])
         ms = [_run_metrics(r, bsum) for r in mine]
         ratios = [m["ratio"] for m in ms]
@@ -238,7 +238,7 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
     for h in hulls:
         if h is None:
             continue
-        p = h.particulars
+        p = h.dims
         times = f"ship's own (×{h.factor:.3g}: dt {0.05 * h.factor:.3g} s)" if h.factor != 1.0 else "as given"
         md.append(
             f"| {h.name} | {h.size_class} | {p.length_m:g} | {p.speed_mps:.3g} | {p.length_m / p.speed_mps:.3g} "

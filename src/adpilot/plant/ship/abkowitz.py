@@ -27,6 +27,8 @@ rudder sign −1, as the paper's convention.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["ABKOWITZ_LAYOUT", "MARINER_COEFFICIENTS", "MARINER_PARTICULARS", "abkowitz_rates", "pack_abkowitz"]
@@ -96,7 +98,7 @@ def abkowitz_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) ->
     L = c[0]
     U0 = c[1]
     U2 = u * u + v * v
-    U = U2**0.5
+    U = math.sqrt(U2)
     if U > 0.0:
         du = (u - U0) / U
         vv = v / U
@@ -109,7 +111,7 @@ def abkowitz_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) ->
     X = (
         c[7] * du
         + c[8] * du * du
-        + c[9] * du**3
+        + c[9] * du * du * du
         + c[10] * vv * vv
         + c[11] * rr * rr
         + c[12] * rr * vv
@@ -121,12 +123,12 @@ def abkowitz_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) ->
     Y = (
         c[17] * vv
         + c[18] * rr
-        + c[19] * vv**3
+        + c[19] * vv * vv * vv
         + c[20] * vv * vv * rr
         + c[21] * vv * du
         + c[22] * rr * du
         + c[23] * d
-        + c[24] * d**3
+        + c[24] * d * d * d
         + c[25] * du * d
         + c[26] * du * du * d
         + c[27] * vv * d * d
@@ -136,12 +138,12 @@ def abkowitz_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) ->
     N = (
         c[32] * vv
         + c[33] * rr
-        + c[34] * vv**3
+        + c[34] * vv * vv * vv
         + c[35] * vv * vv * rr
         + c[36] * vv * du
         + c[37] * rr * du
         + c[38] * d
-        + c[39] * d**3
+        + c[39] * d * d * d
         + c[40] * du * d
         + c[41] * du * du * d
         + c[42] * vv * d * d

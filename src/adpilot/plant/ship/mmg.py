@@ -185,7 +185,8 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
 
     At surge ``u``, sway ``v`` [m/s] (at midship), yaw rate ``r`` [rad/s] and rudder ``delta`` [rad].
 
-    ``c`` is :func:`pack_mmg`'s array. Pure scalar code: the compiled engine compiles this function.
+    ``c`` is :func:`pack_mmg`'s array. Pure scalar code: the compiled engine compiles this function
+    (powers are written as products, so that both engines evaluate the same floating-point operations).
     """
     L = c[0]
     d = c[1]
@@ -204,10 +205,26 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
     beta = math.atan2(-v, u)
     # hull (eqs 7-8)
     qx = 0.5 * rho * L * d * U * U
-    XH = qx * (-c[7] + c[8] * vp * vp + c[9] * vp * rp + c[10] * rp * rp + c[11] * vp**4)
-    YH = qx * (c[12] * vp + c[13] * rp + c[14] * vp**3 + c[15] * vp * vp * rp + c[16] * vp * rp * rp + c[17] * rp**3)
+    XH = qx * (-c[7] + c[8] * vp * vp + c[9] * vp * rp + c[10] * rp * rp + c[11] * vp * vp * vp * vp)
+    YH = qx * (
+        c[12] * vp
+        + c[13] * rp
+        + c[14] * vp * vp * vp
+        + c[15] * vp * vp * rp
+        + c[16] * vp * rp * rp
+        + c[17] * rp * rp * rp
+    )
     NH = (
-        qx * L * (c[18] * vp + c[19] * rp + c[20] * vp**3 + c[21] * vp * vp * rp + c[22] * vp * rp * rp + c[23] * rp**3)
+        qx
+        * L
+        * (
+            c[18] * vp
+            + c[19] * rp
+            + c[20] * vp * vp * vp
+            + c[21] * vp * vp * rp
+            + c[22] * vp * rp * rp
+            + c[23] * rp * rp * rp
+        )
     )
     # propeller (eqs 9-16)
     tP, wP0, k0, k1, k2, C1 = c[24], c[25], c[26], c[27], c[28], c[29]
@@ -217,7 +234,7 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
     one_wP = (1.0 - wP0) * (1.0 + (1.0 - math.exp(-C1 * abs(betaP))) * (C2 - 1.0))
     JP = u * one_wP / (nP * DP)
     KT = k0 + k1 * JP + k2 * JP * JP
-    XP = (1.0 - tP) * rho * nP * nP * DP**4 * KT
+    XP = (1.0 - tP) * rho * nP * nP * DP * DP * DP * DP * KT
     # rudder (eqs 17-26)
     tR, aH, xH, xR = c[35], c[36], c[37] * L, c[38] * L
     lR, eps, kappa, f_alpha, AR, eta = c[41], c[42], c[43], c[44], c[45], c[46]

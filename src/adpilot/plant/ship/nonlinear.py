@@ -66,6 +66,7 @@ __all__ = [
     "load_ship_file",
     "nonlinear_hull",
     "nonlinear_hull_from_mapping",
+    "plant_by_name",
     "plant_of",
     "ship_from_mapping",
 ]
@@ -478,3 +479,16 @@ def load_ship_file(path: str | Path) -> ShipParticulars | NonlinearHull:
     if isinstance(ship, NonlinearHull) and ship.name == "custom":
         object.__setattr__(ship, "name", Path(path).stem)
     return ship
+
+
+def plant_by_name(name: str | None) -> ShipModel | NonlinearShip:
+    """The plant of a ship named in a command or an environment: a fleet ship, a nonlinear hull or a ship file."""
+    from .fleet import FLEET
+
+    if name is None:
+        return ShipModel()
+    if name in FLEET:
+        return ShipModel(FLEET[name])
+    if name in NONLINEAR_HULLS:
+        return NonlinearShip(nonlinear_hull(name))
+    return plant_of(load_ship_file(name))
