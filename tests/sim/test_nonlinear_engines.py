@@ -104,7 +104,7 @@ def test_a_nonlinear_run_round_trips_through_its_mapping():
 
 
 def test_zoh_on_a_nonlinear_hull_is_refused():
-    with pytest.raises(ConfigError, match="simulation.integrator.*rk4"):
+    with pytest.raises(ConfigError, match=r"simulation\.integrator.*rk4"):
         RunSpec.create("pid-tuned", ship="kvlcc2-mmg", rudder="solas", integrator="zoh")
 
 
@@ -113,10 +113,10 @@ def test_gym_env_runs_on_a_nonlinear_hull():
     from adpilot.envs.heading import HeadingControlEnv
 
     env = HeadingControlEnv(particulars="kvlcc2-mmg", rudder="solas", dt=0.1, control_period_s=1.0, scenario="turn-90")
-    obs, info = env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
     total = 0.0
     for _ in range(20):
-        obs, rew, term, trunc, info = env.step(np.array([0.5], dtype=np.float32))
+        obs, rew, _term, _trunc, _info = env.step(np.array([0.5], dtype=np.float32))
         total += rew
     assert np.all(np.isfinite(obs)) and math.isfinite(total)
     assert (

@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 
 from adpilot.experiments.trials import run_trials
 from adpilot.plant.actuator import RUDDER_PRESETS, RudderLimits
-from adpilot.plant.ship.mmg import KVLCC2_MMG, KVLCC2_PARTICULARS, mmg_rates, pack_mmg, self_propulsion_rps
+from adpilot.plant.ship.mmg import KVLCC2_MMG, KVLCC2_PARTICULARS, mmg_rates, self_propulsion_rps
 from adpilot.plant.ship.nonlinear import NonlinearShip, nonlinear_hull
 
 P = KVLCC2_PARTICULARS
@@ -45,10 +45,9 @@ class Reference:
         v_, r_ = -math.sin(beta), r * L / U  # v' = v_m / U = -sin(beta)
         q = 0.5 * rho * L * d * U**2
         XH = q * (-c["R0"] + c["Xvv"] * v_**2 + c["Xvr"] * v_ * r_ + c["Xrr"] * r_**2 + c["Xvvvv"] * v_**4)
-        YH = q * sum(c[k] * v_**i * r_**j for k, i, j in (("Yv", 1, 0), ("Yr", 0, 1), ("Yvvv", 3, 0),
-                                                          ("Yvvr", 2, 1), ("Yvrr", 1, 2), ("Yrrr", 0, 3)))  # fmt: skip
-        NH = q * L * sum(c[k] * v_**i * r_**j for k, i, j in (("Nv", 1, 0), ("Nr", 0, 1), ("Nvvv", 3, 0),
-                                                              ("Nvvr", 2, 1), ("Nvrr", 1, 2), ("Nrrr", 0, 3)))  # fmt: skip
+        terms = (("v", 1, 0), ("r", 0, 1), ("vvv", 3, 0), ("vvr", 2, 1), ("vrr", 1, 2), ("rrr", 0, 3))
+        YH = q * sum(c["Y" + k] * v_**i * r_**j for k, i, j in terms)
+        NH = q * L * sum(c["N" + k] * v_**i * r_**j for k, i, j in terms)
         # propeller: the wake fraction in the drift at the propeller
         bP = beta - c["xP"] * r_
         c2 = c["C2_plus"] if bP > 0 else c["C2_minus"]
@@ -83,7 +82,7 @@ class Reference:
 
     def rhs(self, delta_of_t):
         def f(t, y):
-            u, vm, r, psi, x, yy = y
+            u, vm, r, psi, _x, _yy = y
             du, dv, dr = self.rates(u, vm, r, delta_of_t(t))
             return [du, dv, dr, r, u * math.cos(psi) - vm * math.sin(psi), u * math.sin(psi) + vm * math.cos(psi)]
 
@@ -96,7 +95,7 @@ def _ref():
 
 
 def test_self_propulsion_point_solved_closed_form_matches_a_root_search():
-    ref, n = _ref()
+    _, n = _ref()
     assert self_propulsion_rps(P, C) == pytest.approx(n, rel=1e-10)
     hull = nonlinear_hull("kvlcc2-mmg")
     assert hull.rps == pytest.approx(n, rel=1e-10)
@@ -147,8 +146,13 @@ def _ref_turn(ref, rate, delta_max, t_end):
     )  # fmt: skip
     y90, y180 = sol.y_events[0][0], sol.y_events[1][0]
     yend = sol.y_events[2][0]
-    return {"advance_m": y90[4], "transfer_m": y90[5], "tactical_diameter_m": y180[5],
-            "steady_speed_mps": math.hypot(yend[0], yend[1]), "steady_yaw_rate_degps": math.degrees(yend[2])}  # fmt: skip
+    return {
+        "advance_m": y90[4],
+        "transfer_m": y90[5],
+        "tactical_diameter_m": y180[5],
+        "steady_speed_mps": math.hypot(yend[0], yend[1]),
+        "steady_yaw_rate_degps": math.degrees(yend[2]),
+    }
 
 
 def test_turning_circle_agrees_with_the_independent_computation_to_1_percent():
@@ -227,18 +231,18 @@ def test_linearisation_matches_the_small_rudder_response():
     for name in ("kvlcc2-mmg", "mariner-nl"):
         plant = NonlinearShip(nonlinear_hull(name))
         lin = plant.linearised
-        v0, d0 = plant.trim
+        _v0, d0 = plant.trim
         dd = math.radians(0.5)
         dt = 0.5
         ends = []
         for s in (1.0, -1.0):
             x = plant.initial_state(0.0)
             for _ in range(int(40.0 / dt)):
-                x = rk4_step(lambda xx, uu: plant.derivatives(xx, uu), x, d0 + s * dd, dt)
+                x = rk4_step(lambda xx, uu, p=plant: p.derivatives(xx, uu), x, d0 + s * dd, dt)
             ends.append(x)
         xl = np.zeros(3)
         for _ in range(int(40.0 / dt)):
-            xl = rk4_step(lambda xx, uu: lin.A @ xx + lin.B * uu, xl, dd, dt)
+            xl = rk4_step(lambda xx, uu, m=lin: m.A @ xx + m.B * uu, xl, dd, dt)
         mean = 0.5 * (ends[0] - ends[1])
         assert mean[1] == pytest.approx(xl[1], rel=0.01), name  # the yaw rate after 40 s
         assert mean[2] == pytest.approx(xl[2], rel=0.01), name
