@@ -15,7 +15,8 @@ model's LP solution (same grid), the nonlinear model simulated under its rudder.
 re-simulated on the plant with 8 RK4 sub-steps per interval to check that the heading stays in
 the band (``resim_band_excess_deg``).
 
-What it is: the least time IPOPT finds from that start, on a nonconvex problem. A feasible
+What it is: the least time IPOPT finds from two starts (the LP's rudder on its own time, and
+stretched by 1.25; a quasi-Newton Hessian if both fail), on a nonconvex problem. A feasible
 solution is a rudder sequence that does it, so no controller needs to be faster than it; but a
 local optimiser cannot prove that nothing faster exists, so unlike the LP bound it is an upper
 estimate of the true minimum. Cross-checked against the linearised LP bound on 5–10° steps
@@ -253,7 +254,10 @@ def min_time_settle_in_band_nonlinear(
     # quasi-Newton Hessian (more robust at the kinks of the MMG rudder and wake at β = 0)
     attempts = ((1.0, "exact"), (1.25, "exact"), (1.25, "limited-memory"))
     status = "not run"
-    for stretch, hessian in attempts:
+    best: tuple | None = None
+    for i, (stretch, hessian) in enumerate(attempts):
+        if i == 2 and best is not None:
+            break  # the quasi-Newton start only when both exact-Hessian starts failed
         T0 = lp.time_s * stretch
         t_lp = np.concatenate([[0.0], np.cumsum(np.concatenate([np.full(NT, lp.time_s / NT), np.full(n_tail, h_lp)]))])
         h_init = np.concatenate([np.full(NT, T0 / NT), np.full(n_tail, h_lp)])
@@ -269,21 +273,21 @@ def min_time_settle_in_band_nonlinear(
         except RuntimeError:
             status = f"IPOPT: {opti.stats().get('return_status', 'failed')}"
             continue
-        status = "ok"
-        T_opt = float(sol.value(T))
-        d_opt = np.asarray(sol.value(D), float).reshape(-1)
-        X_opt = np.asarray(sol.value(Z), float).T * S
-        break
-    if status != "ok":
+        cand = (float(sol.value(T)), np.asarray(sol.value(D), float).reshape(-1), np.asarray(sol.value(Z), float).T * S)
+        if best is None or cand[0] < best[0]:
+            best = (*cand, stretch, hessian, int(opti.stats().get("iter_count", -1)))
+    if best is None:
         return NonlinearBound(
             math.nan, status, lp.time_s, h_lp, n_tail * h_lp, np.zeros(0), np.zeros((1, 4)), math.nan,
             time.monotonic() - t0,
         )  # fmt: skip
+    status = "ok"
+    T_opt, d_opt, X_opt, stretch, hessian, iters = best
     h_opt = np.concatenate([np.full(NT, T_opt / NT), np.full(n_tail, h_lp)])
     resim = _simulate(plant, x0, d_opt, h_opt, 8)
     excess = float(np.max(np.abs(resim[NT:, 2] - target)) - tol_band)
     info = {
-        "iterations": int(opti.stats().get("iter_count", -1)),
+        "iterations": iters,
         "intervals": N,
         "start": f"LP rudder × {stretch:g}, {hessian} Hessian",
     }
