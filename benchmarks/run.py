@@ -20,7 +20,9 @@ Rows (targets from issue 8, reported, not asserted):
 8. (issue 9) one MPC QP solve with the project's interior-point solver against OSQP and Clarabel on
    the same QPs (captured from a 10° turn; each solver given the problem as it needs it), and
    ``adpilot benchmark --quick`` end to end (target ≤ 60 s; the full benchmark's ≤ 10 min is measured
-   by ``make benchmark``, see the README).
+   by ``make benchmark``, see the README);
+9. (issue 17) one episode on the MMG tanker (``kvlcc2-mmg``): the compiled engine against the
+   reference engine (target ≥ 100×), each checked to agree to 1e-9 first.
 """
 
 from __future__ import annotations
@@ -127,6 +129,26 @@ def bench_episode() -> None:
         f"max |Δψ| over the first 5 s {err:.1e} rad)",
         file=sys.stderr,
     )
+
+
+def bench_mmg_episode() -> None:
+    """(issue 17) One MMG episode: the benchmark's cell ``kvlcc2-mmg/river-stbd`` (0 → 90 → 0 → 90° in
+    the tanker's time, 1200 s at 0.1 s) with ``pid-nomoto`` and the learning ``parallel``: the compiled
+    engine against the reference engine (target ≥ 100×)."""
+    from adpilot.experiments.cells import BenchCell
+
+    for preset in ("pid-nomoto", "parallel"):
+        spec = BenchCell("kvlcc2-mmg", "river-stbd").spec(preset, seed=0)
+        a = run(spec, "compiled")  # compile / load the cache
+        b = run(spec, "python")
+        err = float(np.max(np.abs(a.states - b.states)))
+        assert err <= 1e-9 * float(np.max(np.abs(b.states))), f"the engines disagree on the MMG hull ({err:.3g})"
+        t_c = best_of(lambda s=spec: run(s, "compiled"), 5)
+        t_p = best_of(lambda s=spec: run(s, "python"), 2)
+        n = a.t.size - 1
+        row(f"MMG episode (kvlcc2-mmg/river-stbd, {n} RK4 steps), `{preset}`", t_c, t_p, "reference engine",
+            "≥ 100×", t_p / t_c >= 100)  # fmt: skip
+        print(f"  ({n / t_c:,.0f} steps/s compiled, {n / t_p:,.0f} reference)", file=sys.stderr)
 
 
 def bench_batch(n_runs: int) -> None:
@@ -373,6 +395,7 @@ def main() -> None:
     a = ap.parse_args()
     print(f"adpilot benchmarks on {os.cpu_count()} core(s); this takes a few minutes", file=sys.stderr)
     bench_episode()
+    bench_mmg_episode()
     bench_batch(100 if a.fast else 1000)
     bench_fresh_process()
     bench_memory(100 if a.fast else 1000)

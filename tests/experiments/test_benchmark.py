@@ -12,6 +12,7 @@ from adpilot.cli import main
 from adpilot.experiments import benchmark as bm
 from adpilot.experiments.benchmark import MANOEUVRES, BenchCell, bench_bounds, benchmark, default_cells
 from adpilot.experiments.bound import min_time_settle_in_band
+from adpilot.experiments.cells import NONLINEAR_FLEET
 from adpilot.metrics import leg_metrics
 from adpilot.plant.ship import ShipModel
 from adpilot.plant.ship.fleet import FLEET
@@ -21,7 +22,11 @@ from tests.procs import kill_once_stored, stored
 
 def test_the_cells_are_every_ship_times_every_manoeuvre():
     cells = default_cells()
-    assert len(cells) == len(FLEET) * len(MANOEUVRES) == 104
+    assert len(cells) == (len(FLEET) + len(NONLINEAR_FLEET)) * len(MANOEUVRES) == 120
+    # a nonlinear hull's bounds are keyed by the signed step (port and starboard differ)
+    mmg = BenchCell("kvlcc2-mmg", "river-port")
+    assert mmg.hull.nonlinear and mmg.bound_steps_deg() == [-90.0, 90.0, -90.0] and mmg.steps_deg() == [90.0] * 3
+    assert mmg.hull.rudder == "solas" and mmg.hull.factor == pytest.approx(320.0 / (15.5 * 1852 / 3600) / 20)
     river = BenchCell("paper", "river-port")
     assert river.steps_deg() == [90.0, 90.0, 90.0] and river.windows_s() == [200.0, 200.0, 200.0]
     assert BenchCell("slow", "port-10").steps_deg() == [10.0]

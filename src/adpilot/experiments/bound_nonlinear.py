@@ -114,8 +114,7 @@ def symbolic_rates(kind: str, c: np.ndarray, u, v, r, delta):
     vR = U * gammaR * betaR
     inner = 1.0 + kappa * (ca.sqrt(1.0 + 8.0 * KT / (math.pi * JP**2)) - 1.0)
     uR = eps * u * one_wP * ca.sqrt(eta * inner**2 + (1.0 - eta))
-    alphaR = delta - ca.atan2(vR, uR)
-    FN = 0.5 * rho * AR * (uR**2 + vR**2) * f_alpha * ca.sin(alphaR)
+    FN = 0.5 * rho * AR * f_alpha * ca.sqrt(uR**2 + vR**2) * (uR * ca.sin(delta) - vR * ca.cos(delta))
     XR = -(1.0 - tR) * FN * ca.sin(delta)
     YR = -(1.0 + aH) * FN * ca.cos(delta)
     NR = -(xR + aH * xH) * FN * ca.cos(delta)

@@ -432,6 +432,7 @@ def run_kernel(
     r = 0.0
     psi = psi0
     xs = np.zeros(6)
+    nl_scratch = np.zeros((5, 6))
     if pk != 0:
         for i in range(6):
             xs[i] = x0[i]
@@ -553,7 +554,7 @@ def run_kernel(
                 xs[0] = v
                 xs[1] = r
                 xs[2] = psi
-                _nl_rk4(pk, pc, wn[j], xs, applied, dt)
+                _nl_rk4(pk, pc, wn[j], xs, applied, dt, nl_scratch)
                 v = xs[0]
                 r = xs[1]
                 psi = xs[2]
@@ -626,13 +627,13 @@ def _nl_f(pk, c, w, x, u, out):
 
 
 @_jit
-def _nl_rk4(pk, c, w, x, u, dt):
-    # adpilot.plant.integrate.rk4_step on a nonlinear plant's 6 states
-    k1 = np.empty(6)
-    k2 = np.empty(6)
-    k3 = np.empty(6)
-    k4 = np.empty(6)
-    y = np.empty(6)
+def _nl_rk4(pk, c, w, x, u, dt, s):
+    # adpilot.plant.integrate.rk4_step on a nonlinear plant's 6 states (s: a (5, 6) scratch array)
+    k1 = s[0]
+    k2 = s[1]
+    k3 = s[2]
+    k4 = s[3]
+    y = s[4]
     _nl_f(pk, c, w, x, u, k1)
     for i in range(6):
         y[i] = x[i] + 0.5 * dt * k1[i]

@@ -246,12 +246,13 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
     else:  # the propeller at rest or backing: no slipstream term (the ship is far out of range)
         inner = 1.0
     uR = eps * u * one_wP * math.sqrt(eta * inner * inner + (1.0 - eta))
-    UR2 = uR * uR + vR * vR
-    alphaR = delta - math.atan2(vR, uR)
-    FN = 0.5 * rho * AR * UR2 * f_alpha * math.sin(alphaR)
-    XR = -(1.0 - tR) * FN * math.sin(delta)
-    YR = -(1.0 + aH) * FN * math.cos(delta)
-    NR = -(xR + aH * xH) * FN * math.cos(delta)
+    # F_N = ½ρ A_R U_R² f_α sin α_R with α_R = δ − atan(v_R/u_R): U_R² sin α_R = U_R (u_R sin δ − v_R cos δ)
+    sd = math.sin(delta)
+    cd = math.cos(delta)
+    FN = 0.5 * rho * AR * f_alpha * math.sqrt(uR * uR + vR * vR) * (uR * sd - vR * cd)
+    XR = -(1.0 - tR) * FN * sd
+    YR = -(1.0 + aH) * FN * cd
+    NR = -(xR + aH * xH) * FN * cd
     # motion (eq 4): surge alone, sway-yaw a 2x2 system
     X = XH + XR + XP + m22 * v * r + mxg * r * r
     Y = YH + YR - m11 * u * r

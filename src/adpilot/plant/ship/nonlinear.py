@@ -76,6 +76,9 @@ NONLINEAR_KINDS = {"mmg": 1, "abkowitz": 2}
 _RATES = {"mmg": mmg_rates, "abkowitz": abkowitz_rates}
 _ABK_PARTICULARS = tuple(MARINER_PARTICULARS)
 _ABK_COEFFICIENTS = tuple(MARINER_COEFFICIENTS)
+#: A given rps must give a straight-course speed in this range × ``speed_mps`` (the coefficients'
+#: speed): the MMG coefficients are measured near one Froude number, and a ship at a crawl does not steer.
+RPS_SPEED_RANGE = (0.25, 1.5)
 #: The fields of :class:`ShipParticulars` a nonlinear hull fills (time scale, rudder class, range).
 _SHIP_FIELDS = (
     "length_m",
@@ -223,11 +226,15 @@ class NonlinearHull:
             else:
                 hi = mid
         speed = 0.5 * (lo + hi)
-        from .particulars import PLAUSIBLE_RANGES
-
-        a, b = PLAUSIBLE_RANGES["speed_mps"]
+        a, b = (x * p["speed_mps"] for x in RPS_SPEED_RANGE)
         if not a <= speed <= b:
-            raise ConfigError("ship.propeller_rps", rps, f"gives a speed of {speed:.4g} m/s, outside [{a:g}, {b:g}]")
+            raise ConfigError(
+                "ship.propeller_rps",
+                rps,
+                f"cannot propel the ship at a manoeuvring speed: it gives {speed:.4g} m/s, outside "
+                f"[{a:.4g}, {b:.4g}] m/s ({RPS_SPEED_RANGE[0]:g}–{RPS_SPEED_RANGE[1]:g} × the approach speed "
+                "the coefficients were measured at)",
+            )
         return speed
 
     def _key(self) -> str:
@@ -491,4 +498,8 @@ def plant_by_name(name: str | None) -> ShipModel | NonlinearShip:
         return ShipModel(FLEET[name])
     if name in NONLINEAR_HULLS:
         return NonlinearShip(nonlinear_hull(name))
+    if not (name.endswith(".toml") or Path(name).exists()):
+        raise ConfigError(
+            "ship", name, f"unknown ship; allowed: {sorted(FLEET)}, {sorted(NONLINEAR_HULLS)} or a ship .toml file"
+        )
     return plant_of(load_ship_file(name))
