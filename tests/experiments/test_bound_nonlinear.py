@@ -22,8 +22,8 @@ def test_the_symbolic_rates_equal_the_plants(name):
     f = ca.Function("f", [u, v, r, d], [ca.vertcat(*symbolic_rates(plant.kind, plant.coef, u, v, r, d))])
     rng = np.random.default_rng(0)
     for _ in range(200):
-        x = (U * (0.4 + 0.7 * rng.random()), 0.2 * U * rng.normal(), 0.5 * U / plant.particulars.length_m * rng.normal(),
-             0.6 * rng.normal())  # fmt: skip
+        r_scale = 0.5 * U / plant.particulars.length_m
+        x = (U * (0.4 + 0.7 * rng.random()), 0.2 * U * rng.normal(), r_scale * rng.normal(), 0.6 * rng.normal())
         np.testing.assert_allclose(np.asarray(f(*x)).ravel(), plant.rates(*x), rtol=1e-12, atol=1e-15)
 
 
