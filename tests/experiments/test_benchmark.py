@@ -6,6 +6,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from adpilot.cli import main
@@ -274,3 +275,19 @@ def test_leaderboard_aggregates_by_hand(tmp_path):
     csv_rows = _leaderboard(tmp_path)
     assert csv_rows[("x", "paper/river-stbd")]["settling_ratio_median"] == "inf"
     assert "∞" in (tmp_path / "leaderboard.md").read_text()
+
+
+def test_on_a_nonlinear_hull_mpc_and_adaptive_mpc_are_given_the_linearisation():
+    from adpilot.experiments.benchmark import benchmark_plan
+    from adpilot.plant.ship.nonlinear import NonlinearShip, nonlinear_hull
+
+    lin = NonlinearShip(nonlinear_hull("kvlcc2-mmg")).linearised
+    plan = benchmark_plan(
+        [BenchCell("kvlcc2-mmg", "stbd-10"), BenchCell("paper", "stbd-10")], ("mpc", "mpc-adaptive"), 1, {}
+    )
+    by = {(p.params["controller"], p.params["ship"]): p.spec for p in plan.points}
+    for name in ("mpc", "mpc-adaptive"):
+        ctrl = by[(name, "kvlcc2-mmg")].build_controller()
+        assert np.allclose(ctrl.A, lin.A) and np.allclose(ctrl.B, lin.B), name
+        assert by[(name, "kvlcc2-mmg")].controller["model"] == "known"
+    assert by[("mpc-adaptive", "paper")].controller["model"] == "nominal"  # unchanged on the linear hulls

@@ -411,6 +411,18 @@ def _label(spec: str) -> str:
     return name if isinstance(name, str) and name else Path(spec).stem
 
 
+def _adaptive_from_linearisation() -> dict[str, Any]:
+    from ..control.registry import CONTROLLER_PRESETS
+
+    family, params, period = CONTROLLER_PRESETS["mpc-adaptive"]
+    return {"type": family, "control_period_s": period, **params, "model": "known"}
+
+
+#: ``mpc-adaptive`` on a nonlinear hull: it starts from the hull's linearisation (``model = "known"``
+#: is the linearisation there), not from the paper's hull scaled as on the linear hulls (issue 17).
+ADAPTIVE_FROM_LINEARISATION = _adaptive_from_linearisation()
+
+
 def benchmark_plan(
     cells: list[BenchCell], controllers: tuple[str, ...], seeds: int, pid_tables: dict[str, dict[str, Any]]
 ) -> SweepPlan:
@@ -424,6 +436,8 @@ def benchmark_plan(
             table: Any = ctrl
             if ctrl == "pid-cell":
                 table = pid_tables[f"{cell.ship}:{_tune_step(cell):g}"]
+            elif ctrl == "mpc-adaptive" and cell.hull.nonlinear:
+                table = ADAPTIVE_FROM_LINEARISATION
             spec = cell.spec(table)
             params = {"controller": label, "ship": cell.ship, "manoeuvre": cell.manoeuvre}
             points.append(SweepPoint(len(points), params, spec))

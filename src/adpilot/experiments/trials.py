@@ -15,7 +15,9 @@ checked against the IMO Standards for Ship Manoeuvrability (resolution MSC.137(7
 Definitions (ITTC 7.5-04-02-01): advance and transfer are the displacement along and across the
 approach course when the heading has changed 90°; the tactical diameter the transfer at 180°;
 overshoot angles the heading beyond the execute heading after each rudder reversal. Crossing
-times are interpolated linearly between steps.
+times are interpolated linearly between steps. A zig-zag whose heading runs more than 180° past the
+execute heading is stopped there (``ran_away``: the rudder cannot check the yaw; an overshoot not
+reached is NaN, and fails its criterion).
 """
 
 from __future__ import annotations
@@ -188,8 +190,12 @@ def zigzag(plant: Any, rudder: RudderLimits, dt: float, angle_deg: float, execut
     T, X, D = [0.0], [x.copy()], [applied]
     dist = 0.0
     dist_at_ex = math.nan
+    ran_away = False
     for k in range(n_max):
         h = x[2]
+        if abs(h) > math.pi + ex:  # a half turn past the execute heading: the rudder cannot check the yaw
+            ran_away = True
+            break
         if (direction > 0 and h >= ex) or (direction < 0 and h <= -ex):
             direction = -direction
             rev_k.append(k)
@@ -233,6 +239,7 @@ def zigzag(plant: Any, rudder: RudderLimits, dt: float, angle_deg: float, execut
         "distance_at_execute_L": dist_at_ex / L,
         "time_to_check_yaw_s": t_check,
         "completed": len(over) >= 3,
+        "ran_away": ran_away,
     }
     return TrialRun(f"zigzag-{angle_deg:g}", t, S, np.array(D), meas)
 
@@ -249,7 +256,8 @@ def imo_criteria(runs: dict[str, TrialRun], length_m: float, speed_mps: float) -
     rows = []
 
     def add(name: str, value: float, limit: float, unit: str) -> None:
-        rows.append({"criterion": name, "value": value, "limit": limit, "unit": unit, "met": bool(value <= limit)})
+        met = bool(value <= limit)  # NaN (never reached: the heading ran away) fails
+        rows.append({"criterion": name, "value": value, "limit": limit, "unit": unit, "met": met})
 
     tc = runs["turning-35"].measures
     add("turning: advance", tc["advance_L"], 4.5, "L")

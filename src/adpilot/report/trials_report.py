@@ -47,7 +47,8 @@ def plot_trials(results: Sequence, path: str | Path) -> None:
         ax_t.set_aspect("equal", adjustable="datalim")
         ax_t.set_title("35° turning circle to starboard")
         ax_t.legend(loc="lower right", fontsize=8)
-        for ax, t in ((ax_z10, "10°/10° zig-zag"), (ax_z20, "20°/20° zig-zag")):
+        for ax, t, a in ((ax_z10, "10°/10° zig-zag", 10.0), (ax_z20, "20°/20° zig-zag", 20.0)):
+            ax.set_ylim(-4.0 * a, 4.0 * a)  # a heading that ran away leaves the axes (the table says so)
             ax.set_ylabel("heading, rudder* [deg]")
             ax.set_title(t + " (solid: heading; dashed: rudder, *as a starboard angle)", fontsize=9)
         ax_z20.set_xlabel("time t U / L (ship lengths sailed)")
