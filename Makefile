@@ -30,8 +30,13 @@ reproduce: $(VENV)/.core
 reproduce-quick: $(VENV)/.core
 	$(BIN)/adpilot reproduce --out $(OUT)-quick --quick
 
-# the heading-control benchmark: 9 ships × 8 manoeuvres × the baselines, leaderboard and heatmap
-benchmark: $(VENV)/.core
+# the nonlinear hulls' bound (CasADi/IPOPT): without it their cells are scored on the linearised LP bound
+$(VENV)/.nonlinear: $(VENV)/.core
+	$(BIN)/python -m pip install -q -e '.[nonlinear]'
+	touch $@
+
+# the heading-control benchmark: 15 ships × 8 manoeuvres × the baselines, leaderboard and heatmap
+benchmark: $(VENV)/.nonlinear
 	$(BIN)/adpilot benchmark --out $(OUT)-benchmark
 
 benchmark-quick: $(VENV)/.core
@@ -54,7 +59,7 @@ lint: $(VENV)/.dev
 
 # the benchmarks time the Dask executor too (the dask extra)
 $(VENV)/.bench: $(VENV)/.core
-	$(BIN)/python -m pip install -q -e '.[dask]'
+	$(BIN)/python -m pip install -q -e '.[dask,nonlinear]'
 	touch $@
 
 bench: $(VENV)/.bench
