@@ -123,3 +123,21 @@ def test_gym_env_runs_on_a_nonlinear_hull():
         env._episode.extra is not None
         and env._episode.extra[0][env._episode.k] < nonlinear_hull("kvlcc2-mmg").speed_mps
     )
+
+
+def test_a_sweep_over_the_propeller_speed_of_a_nonlinear_hull(tmp_path):
+    import csv
+
+    from adpilot.cli import main
+
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(
+        '[sweep]\nseeds = 2\n[base]\nscenario = "turn-90"\nrudder = "solas"\nship = "kvlcc2-mmg"\n'
+        'controller = "pid-nomoto"\n'
+        '[base.simulation]\ndt_s = 0.05\ntime_scale = "ship"\n[grid]\n"ship.propeller_rps" = [1.5, 1.75]\n'
+    )
+    assert main(["sweep", str(sweep), "--out", str(tmp_path / "o"), "--workers", "1"]) == 0
+    rows = [r for r in csv.DictReader((tmp_path / "o" / "summary.csv").open()) if r["metric"] == "max_response_deg"]
+    peak = {float(r["ship.propeller_rps"]): float(r["median"]) for r in rows}
+    # the slower propeller gives a slower ship, which the turn-90 window leaves further from 90°
+    assert set(peak) == {1.5, 1.75} and peak[1.5] < peak[1.75]
