@@ -33,7 +33,6 @@ from typing import Any
 from ..errors import ConfigError, RunAbortedError
 from ..io import atomic_write_text, json_clean
 from ..plant.actuator import RUDDER_PRESETS
-from ..plant.ship.fleet import FLEET
 from ..sim.spec import RunSpec
 from .store import RunStore
 from .sweep import SweepPlan, SweepPoint
@@ -66,6 +65,7 @@ __all__ = [
 from .cells import (  # re-exported: the cells are defined in adpilot.experiments.cells
     BAND,
     BENCH_DT_S,
+    BENCH_FLEET,
     BENCH_RUDDER,
     MANOEUVRES,
     QUICK_MANOEUVRES,
@@ -486,7 +486,7 @@ def benchmark(
     n = seeds if seeds is not None else (QUICK_SEEDS if quick else SEEDS)
     if cells is None:
         if ships is None:
-            ships = [bench_ship(c, disturbance=disturbance) for c in (QUICK_SHIPS if quick else tuple(FLEET))]
+            ships = [bench_ship(c, disturbance=disturbance) for c in (QUICK_SHIPS if quick else BENCH_FLEET)]
         cells = default_cells(quick, ships)
     cells = list(cells)
     bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
