@@ -135,6 +135,10 @@ class MPCConfig:
         ship's 90° turn, 1 % alone let 2 of 5 seeds overshoot past the 2 % band: 1.21× the bound).
     overshoot_penalty : float
         Weight of the overshoot slack [1/rad] (large: the limit is kept whenever it can be).
+    sided : bool
+        On a hull with one-sided linearisations (a nonlinear hull whose forces have a kink at zero
+        drift, as the MMG rudder's flow straightening), predict each leg with the one on the side
+        the leg turns to (default true; no effect on a smooth model).
     """
 
     name: str = "mpc"
@@ -154,6 +158,7 @@ class MPCConfig:
     max_overshoot_pct: float = 1.0
     max_overshoot_deg: float = 0.15
     overshoot_penalty: float = 1000.0
+    sided: bool = True
 
     def __post_init__(self) -> None:
         check_in_range("controller.horizon_s", self.horizon_s, 1.0, 3600.0)
@@ -370,8 +375,12 @@ class MPCController(Controller):
     #: runs on the reference engine by design (the QP is not in the compiled kernel)
     kernel = False
 
-    def __init__(self, config: MPCConfig, context: ControlContext, A: np.ndarray, B: np.ndarray) -> None:
+    def __init__(
+        self, config: MPCConfig, context: ControlContext, A: np.ndarray, B: np.ndarray, sided: tuple | None = None
+    ) -> None:
         super().__init__(context)
+        #: one-sided models ((A, B) toward positive heading, toward negative) of a kinked hull, or None
+        self.sided_models = sided if config.sided and not config.adaptive else None
         self.cfg = config
         self.name = config.name
         self.A = np.asarray(A, dtype=float)
@@ -387,6 +396,8 @@ class MPCController(Controller):
     def _model(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
         if self.cfg.adaptive:
             F, G = model_from_theta(self.theta)
+        elif self.sided_models is not None and self._turn != 0.0:
+            F, G = foh_model(*self.sided_models[0 if self._turn > 0 else 1], self.context.control_period_s)
         else:
             F, G = foh_model(self.A, self.B, self.context.control_period_s)
         return F, G, (np.eye(4)[2], np.eye(4)[1])
@@ -403,6 +414,7 @@ class MPCController(Controller):
         #: solver statuses of this episode's QPs (``max-iterations`` still applies the last iterate)
         self.qp_status_counts: dict[str, int] = {}
         self._delta = 0.0  # rudder angle now (measured at each learn, else the last command)
+        self._turn = 0.0  # the present leg's direction (+1 toward positive heading) for a sided model
         self._since_update = 0
         self._ref: float | None = None
         self._side = 0.0
@@ -452,6 +464,12 @@ class MPCController(Controller):
             self._side = 0.0 if pct == 0.0 or abs(step) < 1e-9 else math.copysign(1.0, step)
             self._limit = min(pct / 100.0 * abs(step), math.radians(self.cfg.max_overshoot_deg))
             self._inside = False
+            if self.sided_models is not None:  # predict this leg with the linearisation of its side
+                turn = 0.0 if abs(step) < 1e-9 else math.copysign(1.0, step)
+                if turn != self._turn:
+                    self._turn = turn
+                    self._qp = None
+                    qp = self._ensure_qp()
         if self._side and abs(obs.error) <= self._limit:
             self._inside = True
         move, status = qp.solve(z0, self._delta, self._side, self._limit, self._inside)

@@ -272,3 +272,44 @@ def test_mariner_linearisation_equals_its_coefficients():
     )
     v0, d0 = plant.trim
     assert np.allclose(plant.rates(U, v0, 0.0, d0)[1:], 0.0, atol=1e-12) and 0.0 < d0 < math.radians(2.0)
+
+
+def test_one_sided_linearisations_average_to_the_central_one():
+    mmg = NonlinearShip(nonlinear_hull("kvlcc2-mmg")).linearised
+    (Ap, Bp), (Am, Bm) = mmg.sided
+    # a kink: the sides differ by several percent in the yaw damping, their mean is the central difference
+    assert abs(Ap[1, 1] - Am[1, 1]) > 0.03 * abs(mmg.A[1, 1])
+    np.testing.assert_allclose(0.5 * (Ap + Am), mmg.A, rtol=1e-3, atol=1e-9)
+    np.testing.assert_allclose(0.5 * (Bp + Bm), mmg.B, rtol=1e-3, atol=1e-12)
+    mariner = NonlinearShip(nonlinear_hull("mariner-nl")).linearised  # a smooth model: one linearisation
+    for A, B in mariner.sided:
+        np.testing.assert_allclose(A, mariner.A, rtol=1e-3, atol=1e-9)
+        np.testing.assert_allclose(B, mariner.B, rtol=1e-3, atol=1e-12)
+
+
+def test_mpc_predicts_each_leg_with_the_linearisation_of_its_side():
+    from adpilot.control.base import Observation
+    from adpilot.control.mpc import foh_model
+    from adpilot.sim import RunSpec
+
+    lin = NonlinearShip(nonlinear_hull("kvlcc2-mmg")).linearised
+    ctrl = RunSpec.create("mpc", ship="kvlcc2-mmg", rudder="solas", dt_s=0.1, time_scale="ship").build_controller()
+    T = ctrl.context.control_period_s
+    for step, (A, B) in ((math.radians(-30.0), lin.sided[1]), (math.radians(20.0), lin.sided[0])):
+        ctrl.act(
+            Observation(
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                step,
+                0.0,
+                step,
+                0.0,
+            )
+        )
+        F, _, _ = ctrl._model()
+        np.testing.assert_allclose(F, foh_model(A, B, T)[0])
+    # on the linear plant (no sides) the MPC is unchanged
+    paper = RunSpec.create("mpc", rudder="fast").build_controller()
+    assert paper.sided_models is None

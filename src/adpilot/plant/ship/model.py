@@ -89,15 +89,20 @@ class ShipModel:
     #: Where A and B come from: "clarke" (eqs 24–26) or e.g. "linearised kvlcc2-mmg".
     source: str = field(default="clarke", repr=False, compare=False)
     _matrices: tuple | None = field(default=None, repr=False, compare=False)
+    #: A kinked nonlinear hull's one-sided linearisations ``((A, B) turning toward positive heading,
+    #: (A, B) toward negative)``; None for a smooth model (the same both ways).
+    sided: tuple | None = field(default=None, repr=False, compare=False)
 
     @classmethod
-    def from_matrices(cls, particulars: ShipParticulars, A: np.ndarray, B: np.ndarray, source: str) -> ShipModel:
+    def from_matrices(
+        cls, particulars: ShipParticulars, A: np.ndarray, B: np.ndarray, source: str, sided: tuple | None = None
+    ) -> ShipModel:
         """A linear model with given A (3×3 over [v, r, ψ]) and B (3,), e.g. a nonlinear hull's linearisation."""
         A = np.array(A, dtype=float).reshape(3, 3)
         B = np.array(B, dtype=float).reshape(3)
         if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
             raise ConfigError("ship", source, "the linear model has non-finite coefficients")
-        return cls(particulars, source=source, _matrices=(A, B))
+        return cls(particulars, source=source, _matrices=(A, B), sided=sided)
 
     def __post_init__(self) -> None:
         if self._matrices is not None:

@@ -423,7 +423,10 @@ class NonlinearShip:
 
         A = ∂(v̇, ṙ, ψ̇)/∂(v, r, ψ), B = ∂(v̇, ṙ, ψ̇)/∂δ at u = U_0, r = 0 and the trim (v, δ).
         The MMG rudder's flow straightening γ_R and wake C₂ change at β = 0: the central difference
-        averages the two sides (a kink, not a smooth point).
+        averages the two sides (a kink, not a smooth point). The model also carries the one-sided
+        linearisations (``ShipModel.sided``): forward differences toward a turn to positive heading
+        (r > 0 with its bow-in drift v < 0, the rudder that starts it) and toward negative heading;
+        the MPC predicts each leg with the one of its side.
         """
         if self._lin is None:
             U = self.particulars.speed_mps
@@ -438,8 +441,24 @@ class NonlinearShip:
             dd = (f(v0, 0.0, d0 + hd) - f(v0, 0.0, d0 - hd)) / (2 * hd)
             A = np.array([[dv[0], dr[0], 0.0], [dv[1], dr[1], 0.0], [0.0, 1.0, 0.0]])
             B = np.array([dd[0], dd[1], 0.0])
-            self._lin = ShipModel.from_matrices(self.particulars, A, B, source=f"linearised {self.hull.name}")
+            f0 = f(v0, 0.0, d0)
+            sided = []
+            for s in (1.0, -1.0):  # a turn toward positive heading: r > 0, the bow-in drift, the rudder that turns it
+                sv, sd = -s, s * self.rudder_sign_of(dd)
+                dv1 = (f(v0 + sv * hv, 0.0, d0) - f0) / (sv * hv)
+                dr1 = (f(v0, s * hr, d0) - f0) / (s * hr)
+                dd1 = (f(v0, 0.0, d0 + sd * hd) - f0) / (sd * hd)
+                A1 = np.array([[dv1[0], dr1[0], 0.0], [dv1[1], dr1[1], 0.0], [0.0, 1.0, 0.0]])
+                sided.append((A1, np.array([dd1[0], dd1[1], 0.0])))
+            self._lin = ShipModel.from_matrices(
+                self.particulars, A, B, source=f"linearised {self.hull.name}", sided=tuple(sided)
+            )
         return self._lin
+
+    @staticmethod
+    def rudder_sign_of(dd: np.ndarray) -> float:
+        """The rudder sign from the central derivative of (v̇, ṙ) with respect to δ."""
+        return 1.0 if dd[1] > 0 else -1.0
 
     def summary(self) -> dict[str, Any]:
         """A JSON-ready summary (``adpilot ship --json`` on a nonlinear hull)."""
