@@ -149,6 +149,18 @@ def bench_mmg_episode() -> None:
         row(f"MMG episode (kvlcc2-mmg/river-stbd, {n} RK4 steps), `{preset}`", t_c, t_p, "reference engine",
             "≥ 100×", t_p / t_c >= 100)  # fmt: skip
         print(f"  ({n / t_c:,.0f} steps/s compiled, {n / t_p:,.0f} reference)", file=sys.stderr)
+        if preset == "parallel":  # the episode alone: the reset's warm start (an Adam fit) excluded on both
+            plant = spec.plant()
+            kw = dict(ship=plant, rudder=spec.rudder, disturbance=spec.disturbance, dt=spec.dt_s,
+                      integrator=spec.integrator, reset_controller=False)  # fmt: skip
+            c1, c2 = spec.build_controller(), spec.build_controller()
+            c1.reset(np.random.default_rng(0))
+            c2.reset(np.random.default_rng(0))
+            t_c2 = best_of(lambda c=c1, s=spec, k=kw: simulate_compiled(c, s.scenario, **k), 5)
+            from adpilot.sim.reference import simulate as simulate_ref
+
+            t_p2 = best_of(lambda c=c2, s=spec, k=kw: simulate_ref(c, s.scenario, **k), 2)
+            row("  the same, episode only (no reset)", t_c2, t_p2, "reference engine", "≥ 100×", t_p2 / t_c2 >= 100)
 
 
 def bench_batch(n_runs: int) -> None:
