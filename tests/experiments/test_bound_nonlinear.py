@@ -50,3 +50,18 @@ def test_small_steps_agree_with_the_linearised_lp_bound(name, rudder):
     steps = np.diff(np.concatenate([[plant.trim[1]], b.rudder]))
     # each step within the rate limit over its interval (the tail's intervals are the LP's, ≤ b.h here)
     assert np.max(np.abs(steps)) <= lim.max_rate_radps * b.h * (1 + 1e-6)
+
+
+def test_the_bound_command_on_a_nonlinear_hull_gives_both_bounds(tmp_path, capsys):
+    import json
+
+    from adpilot.cli import main
+
+    out = tmp_path / "b"
+    assert main(["bound", "--particulars", "kvlcc2-mmg", "--rudder", "solas", "--to-deg", "10", "--grid-s", "0.5",
+                 "--out", str(out)]) == 0  # fmt: skip
+    s = json.loads((out / "summary.json").read_text())
+    nl = s["nonlinear"]
+    assert nl["status"] == "ok" and s["ship"]["model"] == "mmg"
+    assert 1.0 <= nl["settle_in_band_s"] / s["times_s"]["settle-in-band"] < 1.06
+    assert "its linearisation's (LP)" in capsys.readouterr().out

@@ -52,6 +52,10 @@ def cmd_bound(args: argparse.Namespace) -> int:
         check_in_range("--tail-s", args.tail_s, 0.0, 1000.0, lo_open=True)
     if args.from_deg == args.to_deg:
         raise ConfigError("--to-deg", args.to_deg, "must differ from --from-deg")
+    from ..plant.ship.nonlinear import NonlinearShip
+    from .common import _ship_plant
+
+    plant = _ship_plant(args.particulars)
     ship = _ship(args.particulars)
     lim = _limits(args)
     if not math.isfinite(lim.max_angle_rad):
@@ -77,11 +81,42 @@ def cmd_bound(args: argparse.Namespace) -> int:
         "tail_s": res["settle-in-band"].tail_s,
         "tail_auto": args.tail_s is None,
         "tail_converged": res["settle-in-band"].tail_converged,
-        "ship": ship.particulars.to_dict(),
+        "ship": plant.hull.to_dict() if isinstance(plant, NonlinearShip) else ship.particulars.to_dict(),
     }
+    nonlinear = None
+    if isinstance(plant, NonlinearShip):  # the LP is the linearisation's; the nonlinear model's own bound too
+        from ..experiments.bound_nonlinear import casadi_available, min_time_settle_in_band_nonlinear
+
+        if casadi_available():
+            nb = min_time_settle_in_band_nonlinear(
+                plant,
+                math.radians(args.from_deg),
+                math.radians(args.to_deg),
+                lim.max_angle_rad,
+                lim.max_rate_radps,
+                band=args.band,
+                grid_s=args.grid_s,
+            )
+            nonlinear = {"settle_in_band_s": nb.time_s, "status": nb.status, "linearised_s": nb.linearised_s}
+        else:
+            nonlinear = {
+                "settle_in_band_s": math.nan,
+                "status": "CasADi is not installed (pip install 'adpilot[nonlinear]')",
+            }
+        meta["nonlinear"] = nonlinear
     s = write_bound(res, args.out, meta)
     for k, v in s["times_s"].items():
         print(f"{k}: {v:.2f} s" if math.isfinite(v) else f"{k}: not reachable within the LP horizon")
+    if nonlinear is not None:
+        t = nonlinear["settle_in_band_s"]
+        print(
+            f"{plant.hull.name} is a nonlinear hull: the bounds above are its linearisation's (LP); "
+            + (
+                f"settle-in-band on the nonlinear model (IPOPT): {t:.2f} s"
+                if math.isfinite(t)
+                else f"no nonlinear bound: {nonlinear['status']}"
+            )
+        )
     sib = res["settle-in-band"]
     print(
         f"settle-in-band tail: {sib.tail_s:g} s"
