@@ -43,6 +43,50 @@ from ..plant.ship.mmg import mmg_rates
 from ..plant.ship.nonlinear import kinematics
 from .plant import leg_target, range_code
 
+
+def _drop_stale_cache() -> None:
+    """Delete this module's numba cache when a module whose functions it compiles has changed.
+
+    numba keys the cache of a kernel on the file that defines it (this one) alone: an edit to, say,
+    :func:`~adpilot.plant.ship.mmg.mmg_rates` would otherwise leave the old compiled code in use
+    (and the engines apart). The sources of the compiled functions are hashed into a stamp next to
+    the cache; a different hash removes the cache files, which numba then rebuilds.
+    """
+    import hashlib
+    import importlib
+    from pathlib import Path
+
+    here = Path(__file__).resolve()
+    deps = (
+        "adpilot.control.adhdp",
+        "adpilot.control.base",
+        "adpilot.control.parallel",
+        "adpilot.control.pid",
+        "adpilot.control.pid_nomoto",
+        "adpilot.plant.actuator",
+        "adpilot.plant.ship.abkowitz",
+        "adpilot.plant.ship.mmg",
+        "adpilot.plant.ship.nonlinear",
+        "adpilot.sim.plant",
+    )
+    h = hashlib.sha256()
+    try:
+        for name in deps:
+            h.update(Path(importlib.import_module(name).__file__).read_bytes())
+        cache = here.parent / "__pycache__"
+        stamp = cache / f"{here.stem}.deps"
+        if stamp.is_file() and stamp.read_text() == h.hexdigest():
+            return
+        for f in cache.glob(f"{here.stem}.*.nb[ic]"):
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(h.hexdigest())
+    except OSError:  # a read-only install: numba then falls back to compiling in memory
+        pass
+
+
+_drop_stale_cache()
+
 __all__ = ["FAMILIES", "pack", "run_kernel", "supports", "unpack", "warm_start_fit", "warm_start_kernel"]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
