@@ -81,6 +81,11 @@ def test_mpc_is_given_the_linearisation_not_the_truth():
     lin = NonlinearShip(nonlinear_hull("kvlcc2-mmg")).linearised
     np.testing.assert_allclose(ctrl.A, lin.A)
     np.testing.assert_allclose(ctrl.B, lin.B)
+    # a linearisation is an approximate model: the QP weights rudder moves by weight_rudder_rate_linearised
+    assert ctrl.linearised and ctrl._qp_cfg.weight_rudder_rate == ctrl.cfg.weight_rudder_rate_linearised == 0.15
+    assert ctrl.config()["weight_rudder_rate"] == 0.045  # the table keeps both options as given
+    paper = RunSpec.create("mpc", rudder="fast").build_controller()
+    assert not paper.linearised and paper._qp_cfg is paper.cfg
     res = run(spec, "compiled")  # MPC has no kernel: the reference engine runs it
     assert res.engine == "python" and res.states.shape[1] == 6
     m = leg_metrics(res)

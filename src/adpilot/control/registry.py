@@ -252,7 +252,15 @@ def _build_mpc(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> 
         model = ShipModel(scaled_paper_ship(p.length_m, p.speed_mps))
     else:
         model = ShipModel()
-    return MPCController(cfg, ctx, model.A, model.B, sided=getattr(model, "sided", None) if model is ship else None)
+    known = model is ship
+    return MPCController(
+        cfg,
+        ctx,
+        model.A,
+        model.B,
+        sided=getattr(model, "sided", None) if known else None,
+        linearised=known and getattr(model, "source", "clarke") != "clarke",
+    )
 
 
 def _build_pid_nomoto(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
