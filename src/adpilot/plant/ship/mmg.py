@@ -149,6 +149,8 @@ MMG_LAYOUT = (
     "Nv", "Nr", "Nvvv", "Nvvr", "Nvrr", "Nrrr",
     "tP", "wP0", "k0", "k1", "k2", "C1", "C2_plus", "C2_minus", "xP", "DP", "nP",
     "tR", "aH", "xH", "xR", "gammaR_minus", "gammaR_plus", "lR", "epsilon", "kappa", "f_alpha", "AR", "eta",
+    # constants of the above, precomputed (the rate function runs 4× per RK4 step)
+    "inv_m11", "inv_det", "thrust_k", "normal_k", "inv_nD",
 )  # fmt: skip
 
 
@@ -177,6 +179,12 @@ def pack_mmg(particulars: dict[str, float], coefficients: dict[str, float], rps:
         "AR": p["rudder_area_m2"],
         "eta": p["propeller_diameter_m"] / p["rudder_span_m"],
     }
+    D = p["propeller_diameter_m"]
+    vals["inv_m11"] = 1.0 / vals["m11"]
+    vals["inv_det"] = 1.0 / (vals["m22"] * vals["m66"] - vals["mxg"] ** 2)
+    vals["thrust_k"] = (1.0 - c["tP"]) * rho * rps * rps * D**4  # X_P = thrust_k K_T
+    vals["normal_k"] = 0.5 * rho * p["rudder_area_m2"] * c["f_alpha"]  # F_N = normal_k U_R (u_R sin δ − v_R cos δ)
+    vals["inv_nD"] = 1.0 / (rps * D) if rps > 0.0 else 0.0  # J_P = u (1 − w_P) inv_nD
     return np.array([vals[k] if k in vals else c[k] for k in MMG_LAYOUT], dtype=float)
 
 
@@ -197,8 +205,9 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
     m66 = c[6]
     U = math.sqrt(u * u + v * v)
     if U > 0.0:
-        vp = v / U
-        rp = r * L / U
+        inv_U = 1.0 / U
+        vp = v * inv_U
+        rp = r * L * inv_U
     else:
         vp = 0.0
         rp = 0.0
@@ -227,17 +236,16 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
         )
     )
     # propeller (eqs 9-16)
-    tP, wP0, k0, k1, k2, C1 = c[24], c[25], c[26], c[27], c[28], c[29]
-    DP, nP = c[33], c[34]
+    wP0, k0, k1, k2, C1 = c[25], c[26], c[27], c[28], c[29]
     betaP = beta - c[32] * rp
     C2 = c[30] if betaP > 0.0 else c[31]
     one_wP = (1.0 - wP0) * (1.0 + (1.0 - math.exp(-C1 * abs(betaP))) * (C2 - 1.0))
-    JP = u * one_wP / (nP * DP)
+    JP = u * one_wP * c[51]
     KT = k0 + k1 * JP + k2 * JP * JP
-    XP = (1.0 - tP) * rho * nP * nP * DP * DP * DP * DP * KT
+    XP = c[49] * KT
     # rudder (eqs 17-26)
     tR, aH, xH, xR = c[35], c[36], c[37] * L, c[38] * L
-    lR, eps, kappa, f_alpha, AR, eta = c[41], c[42], c[43], c[44], c[45], c[46]
+    lR, eps, kappa, eta = c[41], c[42], c[43], c[46]
     betaR = beta - lR * rp
     gammaR = c[40] if betaR > 0.0 else c[39]
     vR = U * gammaR * betaR
@@ -249,7 +257,7 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
     # F_N = ½ρ A_R U_R² f_α sin α_R with α_R = δ − atan(v_R/u_R): U_R² sin α_R = U_R (u_R sin δ − v_R cos δ)
     sd = math.sin(delta)
     cd = math.cos(delta)
-    FN = 0.5 * rho * AR * f_alpha * math.sqrt(uR * uR + vR * vR) * (uR * sd - vR * cd)
+    FN = c[50] * math.sqrt(uR * uR + vR * vR) * (uR * sd - vR * cd)
     XR = -(1.0 - tR) * FN * sd
     YR = -(1.0 + aH) * FN * cd
     NR = -(xR + aH * xH) * FN * cd
@@ -257,10 +265,10 @@ def mmg_rates(c: np.ndarray, u: float, v: float, r: float, delta: float) -> tupl
     X = XH + XR + XP + m22 * v * r + mxg * r * r
     Y = YH + YR - m11 * u * r
     N = NH + NR - mxg * u * r
-    det = m22 * m66 - mxg * mxg
-    vdot = (m66 * Y - mxg * N) / det
-    rdot = (m22 * N - mxg * Y) / det
-    return X / m11, vdot, rdot
+    inv_det = c[48]
+    vdot = (m66 * Y - mxg * N) * inv_det
+    rdot = (m22 * N - mxg * Y) * inv_det
+    return X * c[47], vdot, rdot
 
 
 def self_propulsion_rps(particulars: dict[str, float], coefficients: dict[str, float]) -> float:
