@@ -10,6 +10,7 @@ from adpilot.errors import ConfigError
 from adpilot.metrics import leg_metrics
 from adpilot.plant.ship.nonlinear import NonlinearShip, nonlinear_hull
 from adpilot.sim import RunSpec, compiled_available, run, run_batch
+from tests.sim.test_engines import _close  # the same tolerance as the linear plant's pin
 
 pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 
@@ -28,13 +29,6 @@ def _spec(preset, ship, seed=7, **kw):
     return RunSpec.create(
         preset, scenario=TURN, ship=ship, rudder=SHIPS[ship], dt_s=dt, time_scale="ship", seed=seed, **kw
     )
-
-
-def _close(a, b, rtol=1e-9):
-    a, b = np.asarray(a), np.asarray(b)
-    assert a.shape == b.shape
-    scale = np.maximum(np.max(np.abs(a), axis=0), 1e-300)
-    np.testing.assert_array_less(np.max(np.abs(a - b), axis=0), rtol * scale + 1e-300)
 
 
 @pytest.mark.parametrize("ship", sorted(SHIPS))
