@@ -13,7 +13,6 @@ from .common import (
     _deg_limit,
     _path,
     _rudder,
-    _ship,
 )
 
 __all__ = ["cmd_bound", "register"]
@@ -52,25 +51,16 @@ def cmd_bound(args: argparse.Namespace) -> int:
         check_in_range("--tail-s", args.tail_s, 0.0, 1000.0, lo_open=True)
     if args.from_deg == args.to_deg:
         raise ConfigError("--to-deg", args.to_deg, "must differ from --from-deg")
-    from ..plant.ship.nonlinear import NonlinearShip
+    from ..plant.ship.nonlinear import NonlinearShip, control_model
     from .common import _ship_plant
 
     plant = _ship_plant(args.particulars)
-    ship = _ship(args.particulars)
+    ship = control_model(plant)
     lim = _limits(args)
     if not math.isfinite(lim.max_angle_rad):
         raise ConfigError("--rudder", lim.name, "a bound needs a finite angle limit (fast, solas or --max-angle-deg)")
-    res = time_optimal_bounds(
-        ship.A,
-        ship.B,
-        math.radians(args.from_deg),
-        math.radians(args.to_deg),
-        lim.max_angle_rad,
-        lim.max_rate_radps,
-        band=args.band,
-        grid_s=args.grid_s,
-        tail_s=args.tail_s,
-    )
+    case = (math.radians(args.from_deg), math.radians(args.to_deg), lim.max_angle_rad, lim.max_rate_radps)
+    res = time_optimal_bounds(ship.A, ship.B, *case, band=args.band, grid_s=args.grid_s, tail_s=args.tail_s)
     meta = {
         "from_deg": args.from_deg,
         "to_deg": args.to_deg,
@@ -88,15 +78,7 @@ def cmd_bound(args: argparse.Namespace) -> int:
         from ..experiments.bound_nonlinear import casadi_available, min_time_settle_in_band_nonlinear
 
         if casadi_available():
-            nb = min_time_settle_in_band_nonlinear(
-                plant,
-                math.radians(args.from_deg),
-                math.radians(args.to_deg),
-                lim.max_angle_rad,
-                lim.max_rate_radps,
-                band=args.band,
-                grid_s=args.grid_s,
-            )
+            nb = min_time_settle_in_band_nonlinear(plant, *case, band=args.band, grid_s=args.grid_s)
             nonlinear = {"settle_in_band_s": nb.time_s, "status": nb.status, "linearised_s": nb.linearised_s}
         else:
             nonlinear = {

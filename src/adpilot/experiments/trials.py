@@ -278,9 +278,8 @@ def run_trials(plant: Any, rudder: RudderLimits, dt: float | None = None, name: 
         raise ConfigError("rudder", rudder.name, "the trials need a rudder of finite rate that reaches 35°")
     dt = (L / U) / 400.0 if dt is None else check_in_range("--dt", dt, 1e-4, 0.1 * L / U)
     runs = {
-        "turning-35": turning_circle(plant, rudder, dt, 35.0),
-        "zigzag-10": zigzag(plant, rudder, dt, 10.0, 10.0),
-        "zigzag-20": zigzag(plant, rudder, dt, 20.0, 20.0),
+        name: turning_circle(plant, rudder, dt, angle) if kind == "turn" else zigzag(plant, rudder, dt, angle, ex)
+        for name, (kind, angle, ex) in TRIALS.items()
     }
     model = getattr(plant, "kind", "linear")
     return TrialsResult(name, model, L, U, tuple(runs.values()), tuple(imo_criteria(runs, L, U)))

@@ -62,7 +62,6 @@ __all__ = [
     "NonlinearShip",
     "control_model",
     "kinematics",
-    "load_nonlinear_hull",
     "load_ship_file",
     "nonlinear_hull",
     "nonlinear_hull_from_mapping",
@@ -324,17 +323,6 @@ def nonlinear_hull_from_mapping(data: Any, where: str = "ship") -> NonlinearHull
     return NonlinearHull(data.get("model"), data["particulars"], data["coefficients"], rps, name)
 
 
-def load_nonlinear_hull(path: str | Path) -> NonlinearHull:
-    """A hull from a coefficient file (TOML with a ``[ship]`` table, module docstring)."""
-    from ...io import load_toml
-
-    data = load_toml(path, "nonlinear hull", ("ship",))
-    hull = nonlinear_hull_from_mapping(data["ship"])
-    if hull.name == "custom":
-        object.__setattr__(hull, "name", Path(path).stem)
-    return hull
-
-
 class NonlinearShip:
     """The plant of a :class:`NonlinearHull`: state ``[v, r, ψ, u, x, y]`` (module docstring).
 
@@ -436,29 +424,26 @@ class NonlinearShip:
             def f(v: float, r: float, d: float) -> np.ndarray:
                 return np.array(self.rates(U, v, r, d)[1:])
 
-            dv = (f(v0 + hv, 0.0, d0) - f(v0 - hv, 0.0, d0)) / (2 * hv)
-            dr = (f(v0, hr, d0) - f(v0, -hr, d0)) / (2 * hr)
-            dd = (f(v0, 0.0, d0 + hd) - f(v0, 0.0, d0 - hd)) / (2 * hd)
-            A = np.array([[dv[0], dr[0], 0.0], [dv[1], dr[1], 0.0], [0.0, 1.0, 0.0]])
-            B = np.array([dd[0], dd[1], 0.0])
-            f0 = f(v0, 0.0, d0)
-            sided = []
-            for s in (1.0, -1.0):  # a turn toward positive heading: r > 0, the bow-in drift, the rudder that turns it
-                sv, sd = -s, s * self.rudder_sign_of(dd)
-                dv1 = (f(v0 + sv * hv, 0.0, d0) - f0) / (sv * hv)
-                dr1 = (f(v0, s * hr, d0) - f0) / (s * hr)
-                dd1 = (f(v0, 0.0, d0 + sd * hd) - f0) / (sd * hd)
-                A1 = np.array([[dv1[0], dr1[0], 0.0], [dv1[1], dr1[1], 0.0], [0.0, 1.0, 0.0]])
-                sided.append((A1, np.array([dd1[0], dd1[1], 0.0])))
+            def model(lo: tuple[float, float, float], hi: tuple[float, float, float]):
+                """(A, B) from differences of (v̇, ṙ) between the offsets ``lo`` and ``hi`` of (v, r, δ)."""
+                cols = []
+                for i, h in enumerate((hv, hr, hd)):
+                    a, b = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+                    a[i], b[i] = lo[i] * h, hi[i] * h
+                    cols.append((f(v0 + b[0], b[1], d0 + b[2]) - f(v0 + a[0], a[1], d0 + a[2])) / (b[i] - a[i]))
+                dv, dr, dd = cols
+                A = np.array([[dv[0], dr[0], 0.0], [dv[1], dr[1], 0.0], [0.0, 1.0, 0.0]])
+                return A, np.array([dd[0], dd[1], 0.0])
+
+            A, B = model((-1.0, -1.0, -1.0), (1.0, 1.0, 1.0))  # central
+            sign = 1.0 if B[1] > 0 else -1.0
+            # one-sided toward a turn to positive heading (r > 0, the bow-in drift v < 0, the rudder that
+            # starts it), and toward negative heading
+            sided = tuple(model((0.0, 0.0, 0.0), (-s, s, s * sign)) for s in (1.0, -1.0))
             self._lin = ShipModel.from_matrices(
-                self.particulars, A, B, source=f"linearised {self.hull.name}", sided=tuple(sided)
+                self.particulars, A, B, source=f"linearised {self.hull.name}", sided=sided
             )
         return self._lin
-
-    @staticmethod
-    def rudder_sign_of(dd: np.ndarray) -> float:
-        """The rudder sign from the central derivative of (v̇, ṙ) with respect to δ."""
-        return 1.0 if dd[1] > 0 else -1.0
 
     def summary(self) -> dict[str, Any]:
         """A JSON-ready summary (``adpilot ship --json`` on a nonlinear hull)."""
