@@ -40,7 +40,16 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["LEG_METRIC_NAMES", "StepInfo", "leg_metrics", "step_info"]
+__all__ = [
+    "COURSE_KEEPING_NAMES",
+    "LEG_METRIC_NAMES",
+    "REVERSAL_DEADBAND_DEG",
+    "StepInfo",
+    "course_keeping",
+    "leg_metrics",
+    "rudder_reversals",
+    "step_info",
+]
 
 _NAN = float("nan")
 
@@ -275,7 +284,103 @@ LEG_METRIC_NAMES = (
     "max_rudder_deg",
     "max_rudder_cmd_deg",
     "rudder_travel_deg",
+    "heading_rms_deg",
+    "heading_mean_error_deg",
+    "wave_yaw_rms_deg",
+    "rudder_rms_deg",
+    "rudder_rate_rms_degps",
+    "rudder_reversals_per_min",
 )
+
+#: The course-keeping metrics (:func:`course_keeping`), part of :data:`LEG_METRIC_NAMES`.
+COURSE_KEEPING_NAMES = (
+    "heading_rms_deg",
+    "heading_mean_error_deg",
+    "wave_yaw_rms_deg",
+    "rudder_rms_deg",
+    "rudder_rate_rms_degps",
+    "rudder_reversals_per_min",
+)
+#: A rudder reversal is counted once the rudder has moved this far [deg] back from its last extreme.
+REVERSAL_DEADBAND_DEG = 0.1
+
+
+def rudder_reversals(rudder_rad: np.ndarray, deadband_rad: float = math.radians(REVERSAL_DEADBAND_DEG)) -> int:
+    """How often the rudder's direction of motion reverses (a turning point with hysteresis ``deadband_rad``).
+
+    A reversal is counted when the rudder, after moving one way, has come back by at least the
+    deadband from its extreme: the dither of a servo below it is not counted.
+    """
+    x = np.asarray(rudder_rad, dtype=float)
+    if x.size < 2:
+        return 0
+    n = 0
+    direction = 0  # 0: not yet moved a deadband from the start; +1 / −1: moving up / down
+    ext = float(x[0])
+    for val in x[1:].tolist():
+        if direction == 0:
+            if abs(val - ext) >= deadband_rad:
+                direction = 1 if val > ext else -1
+                ext = val
+        elif direction == 1:
+            if val > ext:
+                ext = val
+            elif ext - val >= deadband_rad:
+                n += 1
+                direction, ext = -1, val
+        else:
+            if val < ext:
+                ext = val
+            elif val - ext >= deadband_rad:
+                n += 1
+                direction, ext = 1, val
+    return n
+
+
+def course_keeping(
+    t: np.ndarray, heading: np.ndarray, setpoint: float, rudder: np.ndarray, wave_yaw: np.ndarray | None = None
+) -> dict[str, float]:
+    """Course-keeping metrics over the samples ``t`` [s] (the classic autopilot trade-off).
+
+    Parameters
+    ----------
+    t : array
+        Times [s], uniformly spaced.
+    heading : array
+        The hull's (low-frequency) heading ψ [rad].
+    setpoint : float
+        The course to keep [rad].
+    rudder : array
+        The applied rudder angle δ [rad].
+    wave_yaw : array, optional
+        The first-order wave yaw ψ_w [rad] on top of ψ (:mod:`adpilot.plant.sea`); the heading the
+        compass shows is ψ + ψ_w.
+
+    Returns
+    -------
+    dict
+        ``heading_rms_deg``: RMS of the error of the compass heading from the set-point;
+        ``heading_mean_error_deg``: its mean (a standing error, e.g. a controller without integral
+        action under wind); ``wave_yaw_rms_deg``; ``rudder_rms_deg``; ``rudder_rate_rms_degps``: RMS
+        of dδ/dt (finite differences); ``rudder_reversals_per_min``: :func:`rudder_reversals` per
+        minute.
+    """
+    t = np.asarray(t, dtype=float)
+    psi = np.asarray(heading, dtype=float)
+    wy = np.zeros_like(psi) if wave_yaw is None else np.asarray(wave_yaw, dtype=float)
+    err = np.remainder(setpoint - (psi + wy) + math.pi, 2.0 * math.pi) - math.pi
+    d = np.asarray(rudder, dtype=float)
+    span = float(t[-1] - t[0]) if t.size > 1 else 0.0
+    dt = span / (t.size - 1) if t.size > 1 else math.nan
+    rate = np.diff(d) / dt if t.size > 1 else np.array([math.nan])
+    return {
+        "heading_rms_deg": math.degrees(float(np.sqrt(np.mean(err**2)))),
+        "heading_mean_error_deg": math.degrees(float(np.mean(err))),
+        "wave_yaw_rms_deg": math.degrees(float(np.sqrt(np.mean(wy**2)))),
+        "rudder_rms_deg": math.degrees(float(np.sqrt(np.mean(d**2)))),
+        "rudder_rate_rms_degps": math.degrees(float(np.sqrt(np.mean(rate**2)))),
+        "rudder_reversals_per_min": rudder_reversals(d) * 60.0 / span if span > 0 else math.nan,
+    }
 
 
 def _trapz(y: np.ndarray, x: np.ndarray) -> float:
@@ -388,6 +493,12 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
         row["max_rudder_cmd_deg"] = math.degrees(float(np.max(np.abs(result.rudder_cmd[i0:i1]))))
         row["rudder_travel_deg"] = math.degrees(
             float(np.sum(np.abs(np.diff(rud_full)))) + (abs(float(rud[0])) if i0 == 0 else 0.0)
+        )
+        wy = getattr(result, "diagnostics", {}).get("wave_yaw")
+        row.update(
+            course_keeping(
+                t, psi, sp_u, result.rudder[i0 : i1 + 1], None if wy is None else np.asarray(wy)[i0 : i1 + 1]
+            )
         )
         row["reasons"] = reasons
         out.append(row)

@@ -42,8 +42,11 @@ def test_callable_sees_the_documented_observation_and_its_action_is_scaled():
 
 def test_a_pd_callable_turns_the_ship_the_right_way():
     spec = RunSpec.create("callable:tests.helpers.policies:pd", scenario=T30, rudder="fast", dt_s=0.05)
-    res = run(spec)  # compiled requested: the policy runs on the reference engine without a notice
-    assert res.engine == "python"
+    res = run(spec)  # compiled requested: the policy runs in Python, its plant stepped by the kernel, no notice
+    assert res.engine == "compiled"
+    ref = run(spec, "python")
+    assert ref.engine == "python"
+    np.testing.assert_array_equal(res.states, ref.states)  # the kernel's inner loop is the reference's arithmetic
     assert np.degrees(res.states[-1, 2]) == pytest.approx(30.0, abs=3.0)
 
 

@@ -229,10 +229,11 @@ def test_killed_benchmark_resumes_and_stores_every_run_once(tmp_path):
         "--quiet",
     ]
     partial = kill_once_stored(cmd, out / "runs.sqlite", 3)
-    assert 3 <= partial < 18  # 3 ships × 3 manoeuvres × 2 seeds
+    total = (3 * 3 + 2 * 2) * 2  # (3 ships × 3 manoeuvres + 2 sea pairs × 2 manoeuvres) × 2 seeds
+    assert 3 <= partial < total
     done = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
-    assert stored(out / "runs.sqlite") == 18 and f"{partial} stored, {18 - partial} to run" in done.stderr
+    assert stored(out / "runs.sqlite") == total and f"{partial} stored, {total - partial} to run" in done.stderr
     assert (out / "leaderboard.md").exists()
 
 

@@ -24,8 +24,10 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     ships = parse_ships(args.ships, args.rudder, args.disturbance) if custom else None
     if ships is not None and args.quick:
         raise ConfigError("--quick", "--ships", "the quick benchmark has its own ships; give --ships or --quick")
+    seas = _parse_seas(args.seas)
     summary = benchmark(
         args.out,
+        seas=seas,
         controllers=parse_controllers(args.controllers),
         ships=ships,
         disturbance=args.disturbance,
@@ -41,6 +43,22 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
         f"({summary['ran']} runs now) in {summary['elapsed_s']:.1f} s into {args.out}: " + ", ".join(summary["files"])
     )
     return 0
+
+
+def _parse_seas(text: str | None) -> tuple[str, ...] | None:
+    """``--seas calm,ss3,ss5`` (default: the sea axis of the benchmark; ``none``: no sea cells)."""
+    from ..experiments.cells import DISTURBANCES
+
+    if text is None:
+        return None
+    if text.strip() == "none":
+        return ()
+    items = [t.strip() for t in text.split(",")]
+    allowed = [d for d in DISTURBANCES if d not in ("default", "none")]
+    for t in items:
+        if t not in allowed:
+            raise ConfigError("--seas", text, f"must be 'none' or a comma-separated list of {allowed}")
+    return tuple(dict.fromkeys(items))
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -68,7 +86,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--disturbance",
         default="default",
         metavar="default|none",
-        help="the runs' noise: the paper's white noise (default) or none (calm water)",
+        help="the fleet cells' noise: the paper's white noise (default) or none (calm water); the sea axis has its own",
+    )
+    s.add_argument(
+        "--seas",
+        metavar="calm,ss3,ss5|none",
+        help="the sea axis's sea states, on the hulls of the sea fleet among the ships (default calm,ss3,ss5; "
+        "none: no sea cells)",
     )
     s.add_argument("--quick", action="store_true", help="3 ships × 3 manoeuvres × 2 seeds (the CI smoke run)")
     s.add_argument("--seeds", type=_count(1000), default=None, help="seeds per cell (default 5; quick: 2)")

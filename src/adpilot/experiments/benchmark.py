@@ -72,6 +72,8 @@ from .cells import (  # re-exported: the cells are defined in adpilot.experiment
     QUICK_SEEDS,
     QUICK_SHIPS,
     RIVER_LEG_S,
+    SEA_FLEET,
+    SEA_STATES,
     SEEDS,
     TURN_S,
     VALIDATION_MANOEUVRES,
@@ -83,6 +85,7 @@ from .cells import (  # re-exported: the cells are defined in adpilot.experiment
     bench_spec,
     default_cells,
     parse_ships,
+    sea_cells,
 )
 
 #: The controllers of the default leaderboard. ``pid-cell`` is the per-cell tuned PID.
@@ -259,7 +262,7 @@ def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: 
         atomic_write_text(path, json.dumps(json_clean({"v": 1, "entries": entries}, True), indent=1) + "\n")
         return res["settle_in_band_s"]
 
-    hulls = {c.ship: c.hull for c in cells}
+    hulls = {c.ship: c.base_hull for c in cells}
     need = [(hulls[n], s) for n, s in sorted({(c.ship, s) for c in cells for s in c.bound_steps_deg()})]
     what = f"computing {{n}} time-optimal bound(s) (LP; IPOPT on a nonlinear hull; cached in {path})"
     got = _cached(need, lookup, _compute_bound, store, what, workers, quiet)
@@ -364,8 +367,8 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
 
 
 def _tune_step(cell: BenchCell) -> float:
-    """The step the cell's PID is tuned for: the cell's largest step (the river: 90°)."""
-    return max(cell.steps_deg())
+    """The step the cell's PID is tuned for: the cell's largest step (the river: 90°; course keeping: 90°)."""
+    return 90.0 if cell.keeping else max(cell.steps_deg())
 
 
 def cell_pid_tables(
@@ -386,7 +389,7 @@ def cell_pid_tables(
         atomic_write_text(folder / name, json.dumps(json_clean(doc, True), indent=1) + "\n")
         return res["controller"]
 
-    hulls = {c.ship: c.hull for c in cells}
+    hulls = {c.ship: c.base_hull for c in cells}
     need = [(hulls[n], s) for n, s in sorted({(c.ship, _tune_step(c)) for c in cells})]
     what = f"tuning pid-cell for {{n}} ship × step case(s) (cached in {folder})"
     got = _cached(need, lookup, _tune_one, store, what, workers, quiet)
@@ -470,12 +473,15 @@ def benchmark(
     cells: list[BenchCell] | None = None,
     ships: list[BenchShip] | None = None,
     disturbance: str = "default",
+    seas: tuple[str, ...] | None = None,
 ) -> dict[str, Any]:
     """Run the benchmark into ``out`` and write the leaderboard; return a summary (files, timings).
 
-    ``cells`` replaces the default cells (:func:`default_cells`), e.g. for a study of one ship;
-    ``ships`` (:func:`parse_ships`) replaces the fleet, every manoeuvre on each; ``disturbance``
-    ``"none"`` runs the default fleet in calm water (given ``ships`` carry their own).
+    ``cells`` replaces the default cells (:func:`default_cells` and :func:`sea_cells`), e.g. for a
+    study of one ship; ``ships`` (:func:`parse_ships`) replaces the fleet, every manoeuvre on each
+    (the sea axis on those of them in :data:`SEA_FLEET`); ``disturbance`` ``"none"`` runs the default
+    fleet without the paper's noise (given ``ships`` carry their own); ``seas`` the sea axis's sea
+    states (default :data:`SEA_STATES`; ``()``: no sea cells).
     """
     from ..report.leaderboard import write_leaderboard
     from .sweep import run_sweep
@@ -488,6 +494,10 @@ def benchmark(
         if ships is None:
             ships = [bench_ship(c, disturbance=disturbance) for c in (QUICK_SHIPS if quick else BENCH_FLEET)]
         cells = default_cells(quick, ships)
+        seas = SEA_STATES if seas is None else seas
+        if seas:  # the sea axis, on the hulls of SEA_FLEET among the ships (quick: QUICK_SEA's pairs)
+            extra = sea_cells(quick, [s for s in ships if s.name in SEA_FLEET])
+            cells += [c for c in extra if c.sea in seas]
     cells = list(cells)
     bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
     t_bounds = time.monotonic() - t0

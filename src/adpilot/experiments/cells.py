@@ -33,6 +33,9 @@ __all__ = [
     "QUICK_SEEDS",
     "QUICK_SHIPS",
     "RIVER_LEG_S",
+    "SEA_FLEET",
+    "SEA_MANOEUVRES",
+    "SEA_STATES",
     "SEEDS",
     "TURN_S",
     "VALIDATION_MANOEUVRES",
@@ -42,6 +45,7 @@ __all__ = [
     "bench_spec",
     "default_cells",
     "parse_ships",
+    "sea_cells",
 ]
 
 BENCH_DT_S = 0.05
@@ -52,8 +56,8 @@ TURN_S = 300.0
 RIVER_LEG_S = 200.0
 #: ±band of the settling time (2 % of each leg's step).
 BAND = 0.02
-#: The benchmark's disturbances: the paper's white noise (eq 27), or calm water.
-DISTURBANCES = ("default", "none")
+#: The benchmark's disturbances: the paper's white noise (eq 27), calm water, or a sea state.
+DISTURBANCES = ("default", "none", "calm", "ss3", "ss4", "ss5", "ss6")
 #: Seeds per cell (full / quick).
 SEEDS = 5
 QUICK_SEEDS = 2
@@ -93,6 +97,20 @@ NONLINEAR_FLEET = ("kvlcc2-mmg", "mariner-nl")
 #: Every ship of the benchmark: the linear fleet and the nonlinear hulls.
 BENCH_FLEET = (*FLEET, *NONLINEAR_FLEET)
 
+#: The sea-state axis (issue 18): these sea states, on these hulls (small, medium, large; linear and
+#: nonlinear), these manoeuvres: ten minutes of course keeping, and the 90° course change.
+SEA_STATES = ("calm", "ss3", "ss5")
+SEA_FLEET = ("paper", "usv-6", "kvlcc2-mmg", "mariner-nl")
+#: Course keeping lasts ten minutes of real time on every hull (the waves' periods are the sea's, not
+#: the ship's); the course change is the calm cells' ``stbd-90`` (in the ship's time).
+KEEP_S = 600.0
+SEA_MANOEUVRES: dict[str, Scenario] = {
+    "keep": Scenario("keep", ((0.0, 0.0),), KEEP_S),
+    "stbd-90": MANOEUVRES["stbd-90"],
+}
+#: The quick benchmark's sea cells (CI).
+QUICK_SEA = (("paper", "ss3"), ("usv-6", "ss5"))
+
 #: The quick benchmark (CI): two ships, three manoeuvres.
 QUICK_SHIPS = ("paper", "unstable", "usv-6")
 QUICK_MANOEUVRES = ("stbd-10", "port-90", "river-stbd")
@@ -113,9 +131,10 @@ class BenchShip:
     time_scale : {"as-given", "ship"}
         ``ship``: the run's dt, the controllers' times, the windows and the bound's grid in the ship's
         own time (:mod:`adpilot.plant.ship.timescale`).
-    disturbance : {"default", "none"}
-        The eq-27 noise of the runs: ``default`` (the paper's white noise, the benchmark since issue 9)
-        or ``none`` (calm water).
+    disturbance : str
+        The runs' disturbance: ``default`` (the paper's white noise, the benchmark since issue 9),
+        ``none`` (no noise), or a sea state of the sea axis (``calm``, ``ss3``, ``ss5``: the hull of a
+        sea cell, :func:`sea_cells`).
     """
 
     name: str
@@ -156,7 +175,9 @@ def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default
     if rudder is not None and rudder not in RUDDER_PRESETS:
         raise ConfigError("--rudder", rudder, f"unknown preset; allowed: {sorted(RUDDER_PRESETS)}")
     if disturbance not in DISTURBANCES:
-        raise ConfigError("--disturbance", disturbance, f"must be one of {list(DISTURBANCES)} (none: calm water)")
+        raise ConfigError(
+            "--disturbance", disturbance, f"must be one of {list(DISTURBANCES)} (none: no noise; calm, ss*: sea states)"
+        )
     d = disturbance
     if name in NONLINEAR_HULLS:
         h = nonlinear_hull(name)
@@ -197,7 +218,11 @@ def _scaled_scenario(sc: Scenario, factor: float) -> Scenario:
 
 @dataclass(frozen=True)
 class BenchCell:
-    """One cell: a ship (a fleet name, or a :class:`BenchShip`) and a manoeuvre."""
+    """One cell: a ship (a fleet name, or a :class:`BenchShip`) and a manoeuvre.
+
+    A sea cell's manoeuvre is ``MANOEUVRE@SEA`` (``keep@ss3``, ``stbd-90@calm``): a manoeuvre of
+    :data:`SEA_MANOEUVRES` in a sea state of :data:`SEA_STATES`, its hull's disturbance that sea.
+    """
 
     ship: str
     manoeuvre: str
@@ -213,8 +238,33 @@ class BenchCell:
         return f"{self.ship}/{self.manoeuvre}"
 
     @property
+    def sea(self) -> str | None:
+        """The sea state of a sea cell, else None."""
+        return self.manoeuvre.split("@", 1)[1] if "@" in self.manoeuvre else None
+
+    @property
+    def base(self) -> str:
+        """The manoeuvre without its sea state."""
+        return self.manoeuvre.split("@", 1)[0]
+
+    @property
+    def keeping(self) -> bool:
+        """True for a course-keeping cell (scored by heading RMS and rudder activity, not settling)."""
+        return self.base == "keep"
+
+    @property
+    def base_hull(self) -> BenchShip:
+        """The hull under the benchmark's default disturbance (what bounds and ``pid-cell`` are computed for)."""
+        from dataclasses import replace
+
+        return replace(self.hull, disturbance="default") if self.sea is not None else self.hull
+
+    @property
     def scenario(self) -> Scenario:
-        """The manoeuvre's scenario (its times in the ship's time if the hull runs in it)."""
+        """The manoeuvre's scenario (its times in the ship's time if the hull runs in it; course keeping: 600 s)."""
+        if self.sea is not None:
+            sc = SEA_MANOEUVRES[self.base]
+            return sc if self.keeping else _scaled_scenario(sc, self.hull.factor)
         sc = MANOEUVRES[self.manoeuvre] if self.manoeuvre in MANOEUVRES else VALIDATION_MANOEUVRES[self.manoeuvre]
         return _scaled_scenario(sc, self.hull.factor)
 
@@ -232,8 +282,10 @@ class BenchCell:
         """The step of each leg as its bound is keyed [deg].
 
         |step| on a linear hull (its bound is symmetric), the signed step on a nonlinear one (port
-        and starboard turns differ).
+        and starboard turns differ); none for a course-keeping cell (it has no step to settle).
         """
+        if self.keeping:
+            return []
         if not self.hull.nonlinear:
             return self.steps_deg()
         sc = self.scenario
@@ -245,7 +297,7 @@ class BenchCell:
         return out
 
     def spec(self, controller: Any, seed: int = 0) -> RunSpec:
-        """The cell's run of ``controller`` with ``seed`` (:func:`bench_spec`)."""
+        """The cell's run of ``controller`` with ``seed`` (:func:`bench_spec`; in a sea with the notch filter)."""
         return bench_spec(controller, self.scenario, self.hull, seed)
 
     def windows_s(self) -> list[float]:
@@ -260,6 +312,7 @@ def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed:
     rescaled by (L/U)/20 s (the scenario is passed as it is: :attr:`BenchCell.scenario` scales it).
     """
     hull = ship if isinstance(ship, BenchShip) else bench_ship(ship)
+    waves = hull.disturbance in ("ss3", "ss4", "ss5", "ss6")
     return RunSpec.create(
         controller,
         scenario=scenario,
@@ -269,7 +322,29 @@ def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed:
         dt_s=BENCH_DT_S,
         time_scale=hull.time_scale,
         seed=seed,
+        **({"heading_filter": SEA_HEADING_FILTER} if waves else {}),
     )
+
+
+#: The wave filter every controller gets in a sea state with waves (docs/sea.md: so that no baseline is
+#: scored for chasing the first-order wave yaw).
+SEA_HEADING_FILTER = "notch"
+
+
+def sea_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list[BenchCell]:
+    """The sea axis: every hull of :data:`SEA_FLEET` (or ``ships``) × :data:`SEA_STATES` × :data:`SEA_MANOEUVRES`.
+
+    ``quick``: :data:`QUICK_SEA`'s (ship, sea) pairs, both manoeuvres.
+    """
+    from dataclasses import replace
+
+    if ships is None:
+        ships = [bench_ship(s) for s in SEA_FLEET]
+    by = {s.name: s for s in ships}
+    pairs = [(s, sea) for s in by for sea in SEA_STATES] if not quick else [p for p in QUICK_SEA if p[0] in by]
+    return [
+        BenchCell(name, f"{m}@{sea}", replace(by[name], disturbance=sea)) for name, sea in pairs for m in SEA_MANOEUVRES
+    ]
 
 
 def default_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list[BenchCell]:

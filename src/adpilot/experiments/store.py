@@ -107,6 +107,11 @@ class RunStore:
             self.db.execute("PRAGMA journal_mode=WAL")
             self.db.execute("PRAGMA synchronous=NORMAL")
             self.db.executescript(_SCHEMA)
+            # a store written before a metric was added gets its column (NULL for the old runs)
+            have = {d[1] for d in self.db.execute("PRAGMA table_info(legs)")}
+            for c in LEG_COLUMNS:
+                if c not in have:
+                    self.db.execute(f"ALTER TABLE legs ADD COLUMN {c} REAL")
             row = self.db.execute("SELECT value FROM meta WHERE key = 'format_version'").fetchone()
             if row is None:
                 self.db.execute("INSERT INTO meta VALUES ('format_version', ?)", (str(STORE_FORMAT_VERSION),))

@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -251,3 +252,36 @@ def plot_learning_curves(summary: Sequence[dict], path: str | Path) -> None:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     save_figure(fig, path)
+
+
+def plot_tradeoff(points: Sequence[dict], path: str | Path, title: str) -> None:
+    """Course keeping: heading RMS against rudder rate RMS, a marker per controller and sea state.
+
+    ``points`` rows carry ``controller``, ``sea``, ``rudder_rate_rms_degps`` and ``heading_rms_deg``
+    (medians, computed by the leaderboard); nothing is computed here. The lower left is better on both
+    counts: the classic trade-off of autopilot design.
+    """
+    markers = ["o", "s", "^", "D", "v", "P", "X"]
+    seas = list(dict.fromkeys(p["sea"] for p in points))
+    with plt.rc_context(_STYLE):
+        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        colors: dict[str, Any] = {}
+        for p in points:
+            c = p["controller"]
+            x, y = p["rudder_rate_rms_degps"], p["heading_rms_deg"]
+            if not (np.isfinite(x) and np.isfinite(y)):
+                continue
+            kw = {"color": colors[c]} if c in colors else {}
+            h = ax.scatter(x, y, marker=markers[seas.index(p["sea"]) % len(markers)], s=36, **kw)
+            colors.setdefault(c, h.get_facecolor()[0])
+        from matplotlib.lines import Line2D
+
+        handles = [Line2D([], [], ls="", marker="o", color=col, label=c) for c, col in colors.items()]
+        handles += [
+            Line2D([], [], ls="", marker=markers[i % len(markers)], color="0.4", label=s) for i, s in enumerate(seas)
+        ]
+        ax.legend(handles=handles, fontsize=7, ncol=2)
+        ax.set_xlabel("rudder rate RMS [°/s]")
+        ax.set_ylabel("heading error RMS [°] (compass: hull + wave yaw)")
+        ax.set_title(title, fontsize=9)
+        save_figure(fig, path)

@@ -13,6 +13,12 @@ the end of its window: Σ windows ÷ Σ bounds), the worst cell, and the share o
 settles with a median overshoot ≤ 5 %; the same per size class of hull (small < 24 m, medium, large
 ≥ 200 m).
 
+The sea axis (``MANOEUVRE@SEA`` cells, issue 18) is scored apart, so that the numbers above stay those
+of the paper's white noise: per controller and sea state, the geometric mean of settling ÷ bound over
+the 90° course changes (the bound is calm water's), and over the ten-minute course-keeping cells the
+median of the heading error RMS (compass: hull and wave yaw), the rudder rate RMS, the rudder reversals
+per minute and the rudder travel per minute.
+
 Runs that did not end normally are counted, never hidden in a ratio: ``failed`` (the run raised),
 ``diverged`` (it left the physical range or its learning diverged: the run's events say when and
 why) and ``controller failures`` (runs in which the controller could not act in at least one control
@@ -29,9 +35,9 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_text, write_csv
-from .figures import plot_heatmap
+from .figures import plot_heatmap, plot_tradeoff
 
-__all__ = ["LEADERBOARD_COLUMNS", "cell_rows", "controller_lines", "write_leaderboard"]
+__all__ = ["LEADERBOARD_COLUMNS", "cell_rows", "controller_lines", "sea_lines", "write_leaderboard"]
 
 #: Overshoot limit of a "good" cell [%].
 OVERSHOOT_LIMIT_PCT = 5.0
@@ -55,13 +61,39 @@ LEADERBOARD_COLUMNS = (
     "runs_diverged",
     "runs_controller_failure",
     "size_class",
+    "sea",
+    "heading_rms_deg_median",
+    "rudder_rate_rms_degps_median",
+    "rudder_reversals_per_min_median",
+    "rudder_travel_deg_per_min_median",
 )
 
+#: The course-keeping quantities of a run (medians per cell; :func:`adpilot.metrics.course_keeping`).
+KEEPING = ("heading_rms_deg", "rudder_rate_rms_degps", "rudder_reversals_per_min", "rudder_travel_deg_per_min")
 
-def _run_metrics(run: dict[str, Any], bound_sum: float) -> dict[str, float]:
+
+def _run_metrics(run: dict[str, Any], bound_sum: float, keeping: bool = False) -> dict[str, float]:
     legs = run.get("legs") or []
+    nan = {k: math.nan for k in KEEPING}
     if run.get("status") != "ok" or not legs:
-        return {"ratio": math.inf, "overshoot": math.nan, "iae": math.nan, "travel": math.nan}
+        return {
+            "ratio": math.nan if keeping else math.inf,
+            "overshoot": math.nan,
+            "iae": math.nan,
+            "travel": math.nan,
+            **nan,
+        }
+    if keeping:  # one leg: hold the course
+        leg = legs[0]
+        minutes = (leg["t_end_s"] - leg["t_start_s"]) / 60.0
+        return {
+            "ratio": math.nan,
+            "overshoot": math.nan,
+            "iae": leg["iae_rad_s"],
+            "travel": leg["rudder_travel_deg"],
+            **{k: leg.get(k, math.nan) for k in KEEPING[:3]},
+            "rudder_travel_deg_per_min": leg["rudder_travel_deg"] / minutes,
+        }
     st = [leg["settling_time_s"] for leg in legs]
     ratio = sum(st) / bound_sum if all(math.isfinite(x) for x in st) else math.inf
     return {
@@ -69,6 +101,7 @@ def _run_metrics(run: dict[str, Any], bound_sum: float) -> dict[str, float]:
         "overshoot": max(leg["overshoot_cmd_pct"] for leg in legs),
         "iae": sum(leg["iae_rad_s"] for leg in legs),
         "travel": sum(leg["rudder_travel_deg"] for leg in legs),
+        **nan,
     }
 
 
@@ -106,9 +139,11 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
         cell = by_cell[f"{p['ship']}/{p['manoeuvre']}"]
         bsum = sum(bounds[f"{cell.ship}:{s:g}"] for s in cell.bound_steps_deg())
         mine = runs.get((p["controller"], cell.name), [])
-        ms = [_run_metrics(r, bsum) for r in mine]
+        keeping = getattr(cell, "keeping", False)
+        ms = [_run_metrics(r, bsum, keeping) for r in mine]
         ratios = [m["ratio"] for m in ms]
         med = _median(ratios)
+        hrms = _median([m["heading_rms_deg"] for m in ms])
         n_failed = sum(r.get("status") == "failed" for r in mine)
         n_div = sum(r.get("status") == "diverged" for r in mine)
         n_cf = sum(any(str(e).startswith("controller-failure") for e in r.get("events", [])) for r in mine)
@@ -127,14 +162,22 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
                 "overshoot_pct_median": _median([m["overshoot"] for m in ms]),
                 "iae_rad_s_median": _median([m["iae"] for m in ms]),
                 "rudder_travel_deg_median": _median([m["travel"] for m in ms]),
-                "settled_share": (sum(math.isfinite(x) for x in ratios) / len(ratios)) if ratios else math.nan,
-                "settled": bool(ms) and math.isfinite(med),
+                "settled_share": (
+                    (sum(math.isfinite(m["heading_rms_deg"] if keeping else m["ratio"]) for m in ms) / len(ms))
+                    if ms
+                    else math.nan
+                ),
+                "settled": bool(ms) and math.isfinite(hrms if keeping else med),
                 "runs_failed": n_failed,
                 "runs_diverged": n_div,
                 "runs_controller_failure": n_cf,
                 "size_class": hull.size_class if hull is not None else "",
+                "sea": getattr(cell, "sea", None) or "",
+                "heading_rms_deg_median": hrms,
+                **{f"{k}_median": _median([m[k] for m in ms]) for k in KEEPING[1:]},
+                "_keeping": keeping,
                 "_outcome": _outcome(n_failed, n_div, len(mine)),
-                "_cap": sum(cell.windows_s()) / bsum,
+                "_cap": sum(cell.windows_s()) / bsum if bsum > 0 else math.nan,
             }
         )
     return rows
@@ -146,6 +189,7 @@ def controller_lines(rows: list[dict[str, Any]], size_class: str | None = None) 
     ``size_class`` keeps only the cells of hulls of that class.
     """
     out = []
+    rows = [r for r in rows if not r.get("sea")]  # the sea axis is scored apart (sea_lines)
     if size_class is not None:
         rows = [r for r in rows if r.get("size_class") == size_class]
     for name in dict.fromkeys(r["controller"] for r in rows):
@@ -169,6 +213,37 @@ def controller_lines(rows: list[dict[str, Any]], size_class: str | None = None) 
             }
         )
     return sorted(out, key=lambda d: d["geomean_ratio"])
+
+
+def sea_lines(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per controller and sea state: course changes (geomean settling ÷ bound) and course keeping (medians).
+
+    The course-keeping numbers are medians over the hulls of the cells' medians over seeds.
+    """
+    out = []
+    sea_rows = [r for r in rows if r.get("sea")]
+    for name in dict.fromkeys(r["controller"] for r in sea_rows):
+        for sea in dict.fromkeys(r["sea"] for r in sea_rows):
+            mine = [r for r in sea_rows if r["controller"] == name and r["sea"] == sea]
+            change = [r for r in mine if not r["_keeping"]]
+            keep = [r for r in mine if r["_keeping"]]
+            capped = [min(r["settling_ratio_median"], r["_cap"]) for r in change]
+            line = {
+                "controller": name,
+                "sea": sea,
+                "change_cells": len(change),
+                "change_geomean_ratio": float(np.exp(np.mean(np.log(capped)))) if capped else math.nan,
+                "change_unsettled_cells": sum(not r["settled"] for r in change),
+                "keep_cells": len(keep),
+                "runs": sum(r["seeds"] for r in mine),
+                "runs_failed": sum(r.get("runs_failed", 0) for r in mine),
+                "runs_diverged": sum(r.get("runs_diverged", 0) for r in mine),
+                "runs_controller_failure": sum(r.get("runs_controller_failure", 0) for r in mine),
+            }
+            for k in KEEPING:
+                line[k] = _median([r[f"{k}_median"] for r in keep])
+            out.append(line)
+    return out
 
 
 def _csv(v: Any) -> Any:
@@ -215,7 +290,9 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
         [[_csv({**d, "size_class": "all"}[c]) for c in cols] for d in lines]
         + [[_csv({**d, "size_class": k}[c]) for c in cols] for k in classes for d in per_class[k]],
     )
-    names = [d["controller"] for d in lines]
+    names = [d["controller"] for d in lines] or list(dict.fromkeys(r["controller"] for r in rows))
+    sea_cells = [c for c in cells if getattr(c, "sea", None)]
+    cells = [c for c in cells if not getattr(c, "sea", None)]
     cell_names = [c.name for c in cells]
     by = {(r["controller"], r["cell"]): r for r in rows}
     n_seeds = len(plan.seeds)
@@ -260,7 +337,7 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
             )
         return t
 
-    md += ["", "## Per controller", "", *table(lines)]
+    md += ["", "## Per controller", "", *table(lines)] if lines else []
     if len(classes) > 1:
         for k in classes:
             md += ["", f"## Per controller, {k} hulls", "", *table(per_class[k])]
@@ -285,7 +362,13 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
             else:
                 cells_txt.append(_fmt_ratio(r["settling_ratio_median"]) + (f" {m}" if m == "×" else ""))
         md.append(f"| {cn} | {any_row['bound_s']:.1f} | " + " | ".join(cells_txt) + " |")
+    files = []
+    if sea_cells:
+        md += _sea_markdown(out, rows, names, sea_cells, by)
+        files += ["seas.csv", "heatmap-sea.png", "heatmap-sea.csv", "tradeoff.png", "tradeoff.svg", "tradeoff.csv"]
     atomic_write_text(out / "leaderboard.md", "\n".join(md) + "\n")
+    if not cells:
+        return ["leaderboard.md", "leaderboard.csv", "controllers.csv", *files]
     # heatmap: controllers (best first) × cells grouped by ship
     vals = np.array([[by[(n, cn)]["settling_ratio_median"] for cn in cell_names] for n in names])
     marks = [[_mark(by[(n, cn)]) for cn in cell_names] for n in names]
@@ -313,4 +396,126 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
             for cn in cell_names
         ),
     )
-    return ["leaderboard.md", "leaderboard.csv", "controllers.csv", "heatmap.png", "heatmap.csv"]
+    return ["leaderboard.md", "leaderboard.csv", "controllers.csv", "heatmap.png", "heatmap.csv", *files]
+
+
+def _fmt(x: float, digits: int = 2) -> str:
+    return "–" if not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by) -> list[str]:
+    """The sea axis: its tables (markdown, seas.csv), its heatmap and the course-keeping trade-off figure."""
+    lines = sea_lines(rows)
+    cols = (
+        "controller",
+        "sea",
+        "change_geomean_ratio",
+        "change_unsettled_cells",
+        "change_cells",
+        *KEEPING,
+        "keep_cells",
+        "runs",
+        "runs_failed",
+        "runs_diverged",
+        "runs_controller_failure",
+    )
+    write_csv(out / "seas.csv", cols, ([_csv(d[c]) for c in cols] for d in lines))
+    seas = list(dict.fromkeys(c.sea for c in sea_cells))
+    ships = list(dict.fromkeys(c.ship for c in sea_cells))
+    md = [
+        "",
+        "## In a seaway",
+        "",
+        f"{len(ships)} hulls ({', '.join(ships)}) × sea states {', '.join(seas)} (docs/sea.md) × two manoeuvres: "
+        "the 90° course change (settling ÷ the calm-water bound, ±2 % of the hull's low-frequency heading) and ten "
+        "minutes of course keeping (the compass heading's error RMS, and the rudder's work). In waves every "
+        "controller sees the heading through the notch wave filter.",
+        "",
+        "| controller | sea | 90° change: settling ÷ bound (geomean) | keeping: heading RMS [°] "
+        "| rudder rate RMS [°/s] | reversals / min | travel [°/min] "
+        "| runs failed / diverged / with controller failures |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for sea in seas:
+        for d in sorted((d for d in lines if d["sea"] == sea), key=lambda d: d["heading_rms_deg"]):
+            unsettled = f" ({d['change_unsettled_cells']} ∞)" if d["change_unsettled_cells"] else ""
+            md.append(
+                f"| `{d['controller']}` | {sea} | {_fmt(d['change_geomean_ratio'], 3)}{unsettled} "
+                f"| {_fmt(d['heading_rms_deg'], 3)} | {_fmt(d['rudder_rate_rms_degps'])} "
+                f"| {_fmt(d['rudder_reversals_per_min'], 1)} | {_fmt(d['rudder_travel_deg_per_min'], 0)} "
+                f"| {d['runs_failed']} / {d['runs_diverged']} / {d['runs_controller_failure']} of {d['runs']} |"
+            )
+    md += [
+        "",
+        "Per cell (median over seeds): course change, settling ÷ bound; course keeping, heading RMS [°] / rudder "
+        "rate RMS [°/s].",
+        "",
+        "| cell | " + " | ".join(f"`{n}`" for n in names) + " |",
+        "|---|" + "---|" * len(names),
+    ]
+    for c in sea_cells:
+        txt = []
+        for n in names:
+            r = by[(n, c.name)]
+            if r.get("_outcome"):
+                txt.append(r["_outcome"])
+            elif c.keeping:
+                txt.append(f"{_fmt(r['heading_rms_deg_median'])} / {_fmt(r['rudder_rate_rms_degps_median'])}")
+            else:
+                txt.append(_fmt_ratio(r["settling_ratio_median"]))
+        md.append(f"| {c.name} | " + " | ".join(txt) + " |")
+    # heatmap of the sea cells: settling ÷ bound, and heading RMS ÷ the cell's best controller
+    vals = np.full((len(names), len(sea_cells)), math.nan)
+    marks = [["" for _ in sea_cells] for _ in names]
+    for j, c in enumerate(sea_cells):
+        best = min((by[(n, c.name)]["heading_rms_deg_median"] for n in names), default=math.nan)
+        for i, n in enumerate(names):
+            r = by[(n, c.name)]
+            if c.keeping:
+                h = r["heading_rms_deg_median"]
+                vals[i, j] = h / best if math.isfinite(h) and best > 0 else math.inf
+            else:
+                vals[i, j] = r["settling_ratio_median"]
+            marks[i][j] = {"failed": "F", "diverged": "D"}.get(r.get("_outcome", ""), "")
+            if not marks[i][j] and not math.isfinite(vals[i, j]):
+                marks[i][j] = "∞"
+    groups = []
+    for ship in ships:
+        idx = [i for i, c in enumerate(sea_cells) if c.ship == ship]
+        groups.append((ship, idx[0], idx[-1]))
+    plot_heatmap(
+        vals,
+        names,
+        [c.manoeuvre for c in sea_cells],
+        marks,
+        out / "heatmap-sea.png",
+        title="in a seaway: 90° change, settling ÷ calm bound; keeping, heading RMS ÷ the cell's best "
+        "(median over seeds; ∞ never settles, D diverged, F failed)",
+        colorbar_label="ratio",
+        groups=groups,
+    )
+    write_csv(
+        out / "heatmap-sea.csv",
+        ("controller", "cell", "value", "heading_rms_deg_median", "rudder_rate_rms_degps_median", "mark"),
+        (
+            [
+                n,
+                c.name,
+                _csv(float(vals[i, j])),
+                by[(n, c.name)]["heading_rms_deg_median"],
+                by[(n, c.name)]["rudder_rate_rms_degps_median"],
+                marks[i][j],
+            ]
+            for i, n in enumerate(names)
+            for j, c in enumerate(sea_cells)
+        ),
+    )
+    pts = [d for d in lines if d["keep_cells"]]
+    plot_tradeoff(pts, out / "tradeoff.png", "course keeping, ten minutes: median over hulls")
+    plot_tradeoff(pts, out / "tradeoff.svg", "course keeping, ten minutes: median over hulls")
+    write_csv(
+        out / "tradeoff.csv",
+        ("controller", "sea", *KEEPING, "keep_cells"),
+        ([d["controller"], d["sea"], *(d[k] for k in KEEPING), d["keep_cells"]] for d in pts),
+    )
+    return md

@@ -34,10 +34,12 @@ import numpy as np
 
 from ..control.adhdp import schedule_at
 from ..control.base import utility_eq28, wrap_angle
+from ..control.heading_filter import NOTCH_ZETA, biquad_step, notch_coefficients, notch_frequency
 from ..control.parallel import SELECTION_RULES, select_rudder_code
 from ..control.pid import pid_step
 from ..control.pid_nomoto import scheduled_pd_gains
 from ..plant.actuator import actuator_step
+from ..plant.sea import sea_rates, wave_yaw_step
 from ..plant.ship.abkowitz import abkowitz_rates
 from ..plant.ship.mmg import mmg_rates
 from ..plant.ship.nonlinear import kinematics
@@ -60,10 +62,12 @@ def _drop_stale_cache() -> None:
     deps = (
         "adpilot.control.adhdp",
         "adpilot.control.base",
+        "adpilot.control.heading_filter",
         "adpilot.control.parallel",
         "adpilot.control.pid",
         "adpilot.control.pid_nomoto",
         "adpilot.plant.actuator",
+        "adpilot.plant.sea",
         "adpilot.plant.ship.abkowitz",
         "adpilot.plant.ship.mmg",
         "adpilot.plant.ship.nonlinear",
@@ -87,7 +91,16 @@ def _drop_stale_cache() -> None:
 
 _drop_stale_cache()
 
-__all__ = ["FAMILIES", "pack", "run_kernel", "supports", "unpack", "warm_start_fit", "warm_start_kernel"]
+__all__ = [
+    "FAMILIES",
+    "advance_segment",
+    "pack",
+    "run_kernel",
+    "supports",
+    "unpack",
+    "warm_start_fit",
+    "warm_start_kernel",
+]
 
 _jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
@@ -103,6 +116,11 @@ _range_code = _jit(range_code)
 _mmg_rates = _jit(mmg_rates)
 _abk_rates = _jit(abkowitz_rates)
 _kinematics = _jit(kinematics)
+_sea_rates = _jit(sea_rates)
+_wave_step = _jit(wave_yaw_step)
+_biquad = _jit(biquad_step)
+_notch_coef = _jit(notch_coefficients)
+_notch_freq = _jit(notch_frequency)
 
 #: controller family → kernel code
 FAMILIES = {"pid": 0, "adhdp": 1, "rbf": 2, "parallel": 3}
@@ -434,11 +452,23 @@ def run_kernel(
     psi_lim,
     r_lim,
     info,
+    sea_on,
+    sp,
+    sig,
+    gw,
+    wave0,
+    hf,
+    wy_out,
 ):
     """One episode. Fills X (n+1, 3 or 6), cmd_out, app_out (n+1), diag and info; returns (n_run, stop, n_learn, div_k).
 
     ``pk`` is the plant code (0: linear, ẋ = A x + B δ + w; 1: MMG; 2: the Mariner's polynomial
     model, both with the packed constants ``pc`` and the state [v, r, ψ, u, x, y] from ``x0``).
+
+    ``sea_on``: a sea (:mod:`adpilot.plant.sea`) with packed constants ``sp``, per-step signals ``sig``,
+    the ZOH noise matrix ``gw`` and the wave filter's initial [x1, x2, ψ_w, ψ̇_w] ``wave0``; the wave
+    yaw goes to ``wy_out``; ``hf`` = 1 puts the notch of :mod:`adpilot.control.heading_filter` between
+    the compass and the controller.
 
     ``stop`` is 1 for a non-finite state (0: ran to the end); ``info`` gets [the leg's target at the
     stop, failed control periods, first failed step, control periods, the first range code
@@ -505,6 +535,23 @@ def run_kernel(
     k_fail = 0
     n_periods = 0
     info[4] = 0.0
+    # the sea: its rates held over a step, the wave filter's state, the heading filter's state
+    dsea = np.zeros(6)
+    w3 = np.zeros(3)
+    w6 = np.zeros(6)
+    waves = sea_on and sp[0] != 0.0
+    wx1 = wave0[0]
+    wx2 = wave0[1]
+    wyk = wave0[2]
+    wrk = wave0[3]
+    wy_out[0] = wyk
+    notch = hf == 1 and waves
+    fh = np.zeros(4)
+    fr = np.zeros(4)
+    fc = np.zeros(5)
+    f_init = False
+    ref_f = math.nan
+    st = np.zeros(8)
     while k < n:
         rk = ref[k]
         if rk != ref_prev:
@@ -522,8 +569,29 @@ def run_kernel(
             info[6] = psi
             info[7] = r
             info[8] = target
-        e = _wrap(rk - psi)
-        ed = -r
+        psim = psi
+        rm = r
+        if sea_on:
+            psim = psi + wyk
+            rm = r + wrk
+            if notch:  # adpilot.sim.episode.Episode._measure
+                if not f_init:
+                    for i in range(4):
+                        fh[i] = psim
+                        fr[i] = rm
+                    f_init = True
+                if rk != ref_f:
+                    c0, c1, c2, c3, c4 = _notch_coef(_notch_freq(sp[1], sp[30], sp[4], rk), NOTCH_ZETA, tc)
+                    fc[0] = c0
+                    fc[1] = c1
+                    fc[2] = c2
+                    fc[3] = c3
+                    fc[4] = c4
+                    ref_f = rk
+                psim = _biquad(fc, fh, psim)
+                rm = _biquad(fc, fr, rm)
+        e = _wrap(rk - psim)
+        ed = -rm
         if have_prev:
             if learning:
                 util = _utility(e, ed, 4.0, 4.0)
@@ -581,41 +649,26 @@ def run_kernel(
         pe = e
         ped = ed
         end = min(k + m, n)
-        for j in range(k, end):
-            if unlimited:
-                applied = cmd
-            else:
-                applied = _actuator_step(applied, cmd, dt, amax, rmax, tau)
-            cmd_out[j] = cmd
-            app_out[j] = applied
-            if zoh:
-                v, r, psi = (
-                    phi[0, 0] * v + phi[0, 1] * r + gd[0] * applied + xi[j, 0],
-                    phi[1, 0] * v + phi[1, 1] * r + gd[1] * applied + xi[j, 1],
-                    phi[2, 0] * v + phi[2, 1] * r + phi[2, 2] * psi + gd[2] * applied + xi[j, 2],
-                )
-            elif pk != 0:
-                xs[0] = v
-                xs[1] = r
-                xs[2] = psi
-                _nl_rk4(pk, pc, wn[j], xs, applied, dt, nl_scratch)
-                v = xs[0]
-                r = xs[1]
-                psi = xs[2]
-                X[j + 1, 3] = xs[3]
-                X[j + 1, 4] = xs[4]
-                X[j + 1, 5] = xs[5]
-            else:
-                x[0] = v
-                x[1] = r
-                x[2] = psi
-                _rk4(A, B, wn[j], x, applied, dt, k1)
-                v = x[0]
-                r = x[1]
-                psi = x[2]
-            X[j + 1, 0] = v
-            X[j + 1, 1] = r
-            X[j + 1, 2] = psi
+        st[0] = v
+        st[1] = r
+        st[2] = psi
+        st[3] = applied
+        st[4] = wx1
+        st[5] = wx2
+        st[6] = wyk
+        st[7] = wrk
+        advance_segment(
+            k, end, cmd, st, xs, x, k1, w3, w6, dsea, nl_scratch, zoh, phi, gd, xi, A, B, pk, pc, wn, unlimited, amax,
+            rmax, tau, dt, sea_on, sp, sig, gw, X, cmd_out, app_out, wy_out,
+        )  # fmt: skip
+        v = st[0]
+        r = st[1]
+        psi = st[2]
+        applied = st[3]
+        wx1 = st[4]
+        wx2 = st[5]
+        wyk = st[6]
+        wrk = st[7]
         k = end
     if n_run > 0:
         cmd_out[n_run] = cmd_out[n_run - 1]
@@ -624,6 +677,128 @@ def run_kernel(
     info[2] = k_fail
     info[3] = n_periods
     return n_run, stop, n_learn, div_k
+
+
+@_jit
+def advance_segment(
+    k, end, cmd, st, xs, x, k1, w3, w6, dsea, nl_scratch, zoh, phi, gd, xi, A, B, pk, pc, wn, unlimited, amax, rmax,
+    tau, dt, sea_on, sp, sig, gw, X, cmd_out, app_out, wy_out,
+):  # fmt: skip
+    """Steps k … end − 1 with the command ``cmd`` held: actuator, sea, plant, wave yaw.
+
+    The inner loop of :func:`run_kernel`; also what the compiled engine steps a Python controller's
+    periods with.
+
+    ``st`` = [v, r, ψ, applied rudder, wave x1, wave x2, ψ_w, ψ̇_w] in and out; ``xs`` a nonlinear
+    plant's 6 states (in and out); the rest scratch and the run's arrays.
+    """
+    v = st[0]
+    r = st[1]
+    psi = st[2]
+    applied = st[3]
+    wx1 = st[4]
+    wx2 = st[5]
+    wyk = st[6]
+    wrk = st[7]
+    waves = sea_on and sp[0] != 0.0
+    u0 = sp[30]
+    for j in range(k, end):
+        if unlimited:
+            applied = cmd
+        else:
+            applied = _actuator_step(applied, cmd, dt, amax, rmax, tau)
+        cmd_out[j] = cmd
+        app_out[j] = applied
+        if sea_on:  # adpilot.sim.episode.Episode._advance_sea
+            u = xs[3] if pk != 0 else u0
+            _sea_rates(sp, psi, u, v, sig[j, 1], sig[j, 2], dsea)
+            a0 = dsea[0] + wn[j, 0]
+            a1 = dsea[1] + wn[j, 1]
+            a2 = wn[j, 2]
+            psi_s = psi
+            if pk != 0:
+                speed = math.sqrt(u * u + v * v)
+                xs[0] = v
+                xs[1] = r
+                xs[2] = psi
+                w6[0] = a0
+                w6[1] = a1
+                w6[2] = a2
+                w6[3] = dsea[3]
+                w6[4] = dsea[4]
+                w6[5] = dsea[5]
+                _nl_rk4(pk, pc, w6, xs, applied, dt, nl_scratch)
+                v = xs[0]
+                r = xs[1]
+                psi = xs[2]
+                X[j + 1, 3] = xs[3]
+                X[j + 1, 4] = xs[4]
+                X[j + 1, 5] = xs[5]
+            elif zoh:
+                speed = u0
+                v, r, psi = (
+                    phi[0, 0] * v + phi[0, 1] * r + gd[0] * applied + (gw[0, 0] * a0 + gw[0, 1] * a1 + gw[0, 2] * a2),
+                    phi[1, 0] * v + phi[1, 1] * r + gd[1] * applied + (gw[1, 0] * a0 + gw[1, 1] * a1 + gw[1, 2] * a2),
+                    phi[2, 0] * v
+                    + phi[2, 1] * r
+                    + phi[2, 2] * psi
+                    + gd[2] * applied
+                    + (gw[2, 0] * a0 + gw[2, 1] * a1 + gw[2, 2] * a2),
+                )
+            else:
+                speed = u0
+                x[0] = v
+                x[1] = r
+                x[2] = psi
+                w3[0] = a0
+                w3[1] = a1
+                w3[2] = a2
+                _rk4(A, B, w3, x, applied, dt, k1)
+                v = x[0]
+                r = x[1]
+                psi = x[2]
+            if waves:
+                wx1, wx2, wyk, wrk = _wave_step(sp, wx1, wx2, sig[j, 0], psi_s, speed, dt)
+            wy_out[j + 1] = wyk
+        elif zoh:
+            v, r, psi = (
+                phi[0, 0] * v + phi[0, 1] * r + gd[0] * applied + xi[j, 0],
+                phi[1, 0] * v + phi[1, 1] * r + gd[1] * applied + xi[j, 1],
+                phi[2, 0] * v + phi[2, 1] * r + phi[2, 2] * psi + gd[2] * applied + xi[j, 2],
+            )
+        elif pk != 0:
+            xs[0] = v
+            xs[1] = r
+            xs[2] = psi
+            w6[0] = wn[j, 0]
+            w6[1] = wn[j, 1]
+            w6[2] = wn[j, 2]
+            _nl_rk4(pk, pc, w6, xs, applied, dt, nl_scratch)
+            v = xs[0]
+            r = xs[1]
+            psi = xs[2]
+            X[j + 1, 3] = xs[3]
+            X[j + 1, 4] = xs[4]
+            X[j + 1, 5] = xs[5]
+        else:
+            x[0] = v
+            x[1] = r
+            x[2] = psi
+            _rk4(A, B, wn[j], x, applied, dt, k1)
+            v = x[0]
+            r = x[1]
+            psi = x[2]
+        X[j + 1, 0] = v
+        X[j + 1, 1] = r
+        X[j + 1, 2] = psi
+    st[0] = v
+    st[1] = r
+    st[2] = psi
+    st[3] = applied
+    st[4] = wx1
+    st[5] = wx2
+    st[6] = wyk
+    st[7] = wrk
 
 
 @_jit
@@ -665,9 +840,9 @@ def _nl_f(pk, c, w, x, u, out):
     out[0] = vd + w[0]
     out[1] = rd + w[1]
     out[2] = pd + w[2]
-    out[3] = ud
-    out[4] = xd
-    out[5] = yd
+    out[3] = ud + w[3]
+    out[4] = xd + w[4]
+    out[5] = yd + w[5]
 
 
 @_jit

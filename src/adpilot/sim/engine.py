@@ -13,6 +13,7 @@ Both leave the controller object in the same state, so multi-episode training wo
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -27,7 +28,7 @@ from ..errors import ConfigError
 from ..plant.actuator import RudderLimits
 from ..plant.disturbance import WhiteNoise
 from ..plant.ship.model import ShipModel
-from .episode import build_result, prepare
+from .episode import Episode, build_result, prepare
 from .plant import NON_FINITE, failure_event, state_limits, stop_event
 from .reference import loop_parts, run_config, simulate
 from .result import SimResult
@@ -96,6 +97,75 @@ def _agents(controller: Controller):
         yield controller.actor.agent
 
 
+class _CompiledEpisode(Episode):
+    """An :class:`~adpilot.sim.episode.Episode` whose periods are stepped by the compiled kernel.
+
+    For a controller without a kernel (MPC, a policy): the reference loop runs the controller, the
+    kernel's :func:`~adpilot.sim.compiled.advance_segment` the plant, actuator and sea between its
+    commands (the inner loop of the compiled engine: the same arithmetic as its episodes).
+    """
+
+    def __init__(self, mod, *args) -> None:
+        super().__init__(*args)
+        self._mod = mod
+        n, nl = self.n, self.extra is not None
+        X = np.zeros((n + 1, 6 if nl else 3))
+        X[0, 0], X[0, 1], X[0, 2] = self.v[0], self.r[0], self.psi[0]
+        self._xs = np.zeros(6)
+        if nl:
+            for i in range(3):
+                X[0, 3 + i] = self._xs[3 + i] = self.extra[i][0]  # type: ignore[index]
+            self.extra = [X[:, 3], X[:, 4], X[:, 5]]
+        self._X = X
+        self.v, self.r, self.psi = X[:, 0], X[:, 1], X[:, 2]
+        self.cmd = np.zeros(n + 1)
+        self.applied_rudder = np.zeros(n + 1)
+        self._st = np.zeros(8)
+        self._wy = np.zeros(n + 1)
+        if self.sea is not None:
+            self._st[4], self._st[5] = self._wx
+            self._st[6], self._st[7] = self.wave_yaw[0], self._wave_rate[0]  # type: ignore[index]
+            self._wy[0] = self.wave_yaw[0]  # type: ignore[index]
+            self.wave_yaw = self._wy
+            self._wave_rate = np.zeros(n + 1)
+            self._wave_rate[0] = self._st[7]
+            sp, sig = self.sea.sp, self.sea.sig
+            gw = np.asarray(self._gw, dtype=float) if self._gw is not None else np.zeros((3, 3))
+        else:
+            from ..plant.sea import SEA_LAYOUT
+
+            sp, sig, gw = np.zeros(len(SEA_LAYOUT)), np.zeros((1, 3)), np.zeros((3, 3))
+        plant = self.plant
+        if nl:
+            A, B, pc = np.zeros((3, 3)), np.zeros(3), np.asarray(plant.coef, dtype=float)
+        else:
+            A, B, pc = np.asarray(plant.A, dtype=float), np.asarray(plant.B, dtype=float), np.zeros(1)
+        zoh = self.integrator == "zoh"
+        phi = np.asarray(self._phi, dtype=float) if zoh else np.eye(3)
+        gd = np.asarray(self._gd, dtype=float) if zoh else np.zeros(3)
+        xi = np.ascontiguousarray(np.column_stack(self._xi)) if zoh else np.zeros((1, 3))
+        rud = self.rudder
+        self._args = (
+            self._xs, np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6), np.zeros(6), np.zeros((5, 6)), zoh, phi, gd,
+            xi, A, B, int(getattr(plant, "code", 0)), pc, np.ascontiguousarray(self.w), rud.unlimited,
+            float(rud.max_angle_rad), float(rud.max_rate_radps), float(rud.servo_time_constant_s), self.dt,
+            self.sea is not None, sp, sig, gw, X, self.cmd, self.applied_rudder, self._wy,
+        )  # fmt: skip
+
+    def advance(self, command: float) -> None:
+        """Hold ``command`` [rad] for one control period, stepped by the kernel."""
+        k = self.k
+        stop = min(k + self.m, self.n)
+        st = self._st
+        st[0], st[1], st[2], st[3] = self.v[k], self.r[k], self.psi[k], self.applied
+        self._mod.advance_segment(k, stop, float(command), st, *self._args)
+        self.applied = float(st[3])
+        if self.sea is not None:
+            self._wave_rate[stop] = st[7]
+        self.k = stop
+        self._measure()
+
+
 def simulate_compiled(
     controller: Controller,
     scenario: Scenario,
@@ -108,6 +178,7 @@ def simulate_compiled(
     seed: int = 0,
     reset_controller: bool = True,
     config: dict[str, Any] | None = None,
+    heading_filter: str = "none",
 ) -> SimResult:
     """:func:`~adpilot.sim.reference.simulate` on the compiled engine (same arguments, same result to ~1e-12).
 
@@ -115,6 +186,7 @@ def simulate_compiled(
     controller's family has no kernel.
     """
     mod = _compiled()
+    stepper = None  # a controller without a kernel: its periods stepped by the kernel's inner loop
     if scenario.change is not None:
         mod = None  # a ship that changes mid-run: the reference engine (the kernel has one plant)
     elif mod is None:
@@ -122,9 +194,10 @@ def simulate_compiled(
     elif not mod.supports(controller):
         if getattr(controller, "kernel", True):  # families that never have one (MPC, policies) say nothing
             _notice(
-                f"controller {getattr(controller, 'name', '?')!r} has no compiled kernel; the reference engine runs it"
+                f"controller {getattr(controller, 'name', '?')!r} has no compiled kernel; the reference engine runs it "
+                "(its plant stepped by the kernel)"
             )
-        mod = None
+        stepper, mod = mod, None
     if mod is None:
         return simulate(
             controller,
@@ -137,7 +210,13 @@ def simulate_compiled(
             seed=seed,
             reset_controller=reset_controller,
             config=config,
+            heading_filter=heading_filter,
+            episode=(lambda *a: _CompiledEpisode(stepper, *a)) if stepper is not None else None,
+            engine="compiled" if stepper is not None else "python",
         )
+    from .episode import check_heading_filter
+
+    check_heading_filter(heading_filter)
     ship, rudder, disturbance, seed, rng_noise, rng_ctrl = loop_parts(controller, ship, rudder, disturbance, seed)
     pre = prepare(ship, scenario, disturbance, dt, controller.context.control_period_s, integrator, rng_noise)
     with _compiled_warm_start(controller, mod):
@@ -161,6 +240,21 @@ def simulate_compiled(
     diag = np.full((n_ctrl, 7), np.nan)
     info = np.zeros(9)
     psi_lim, r_lim = state_limits(ship.particulars.length_m, ship.particulars.speed_mps)
+    sea = pre.sea
+    wy = np.zeros(n + 1)
+    wave0 = np.zeros(4)
+    if sea is not None:
+        sp, sig = sea.sp, sea.sig
+        gw = pre.gw if pre.gw is not None else np.zeros((3, 3))
+        if sp[0] != 0.0:
+            from ..plant.sea import wave_yaw_initial
+
+            speed = float(sp[30]) if not pk else math.hypot(float(x0[3]), float(x0[0]))
+            wave0[:] = wave_yaw_initial(sp, float(scenario.initial_heading_rad), speed, *sea.x0)
+    else:
+        from ..plant.sea import SEA_LAYOUT
+
+        sp, sig, gw = np.zeros(len(SEA_LAYOUT)), np.zeros((1, 3)), np.zeros((3, 3))
     n_run, stop, n_learn, div_k = mod.run_kernel(
         p["fam"],
         p["sign"],
@@ -207,6 +301,13 @@ def simulate_compiled(
         psi_lim,
         r_lim,
         info,
+        sea is not None,
+        sp,
+        sig,
+        gw,
+        wave0,
+        1 if heading_filter == "notch" else 0,
+        wy,
     )
     mod.unpack(controller, p)
     events: list[str] = []
@@ -224,8 +325,10 @@ def simulate_compiled(
         events.append(stop_event(int(info[4]), info[5] * pre.dt, info[6], info[8], info[7], r_lim))
     if stop:
         events.append(stop_event(stop, n_run * pre.dt, X[n_run, 2], info[0], X[n_run, 1], r_lim))
+    if sea is not None:
+        diagnostics["wave_yaw"] = wy[: n_run + 1].copy()
     if config is None:
-        config = run_config(controller, scenario, ship, rudder, disturbance, pre.dt, integrator, seed)
+        config = run_config(controller, scenario, ship, rudder, disturbance, pre.dt, integrator, seed, heading_filter)
     return build_result(
         X[: n_run + 1],
         pre.reference[: n_run + 1],
@@ -268,6 +371,7 @@ def run(
         seed=spec.seed,
         reset_controller=(not spec.is_saved_controller) if reset is None else reset,
         config=spec.to_dict(),
+        heading_filter=spec.heading_filter,
     )
 
 

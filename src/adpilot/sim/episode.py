@@ -15,10 +15,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..control.base import Observation, utility_eq28, wrap_angle, wrap_angles
+from ..control.heading_filter import HEADING_FILTERS, NOTCH_ZETA, biquad_step, notch_coefficients, notch_frequency
 from ..errors import ConfigError
 from ..plant.actuator import RudderLimits, actuator_step
 from ..plant.disturbance import WhiteNoise
 from ..plant.integrate import rk4_step
+from ..plant.sea import SeaInputs, SeaState, sea_inputs, sea_rates, wave_yaw_initial, wave_yaw_step
 from .plant import INTEGRATORS, Plant, check_run_size, discretise, setpoint_schedule
 from .result import SimResult, frozen_array
 from .scenarios import Scenario
@@ -37,18 +39,28 @@ class Prepared(NamedTuple):
     phi: np.ndarray
     gd: np.ndarray
     xi: np.ndarray
+    #: The sea of the run (None: the white noise alone) and the ZOH noise matrix Γ_ω it is stepped with.
+    sea: SeaInputs | None = None
+    gw: np.ndarray | None = None
+
+
+def check_heading_filter(name: object) -> str:
+    """``name`` if it is one of :data:`~adpilot.control.heading_filter.HEADING_FILTERS`, else a one-line error."""
+    if not isinstance(name, str) or name not in HEADING_FILTERS:
+        raise ConfigError("simulation.heading_filter", name, f"must be one of {list(HEADING_FILTERS)}")
+    return name
 
 
 def prepare(
     plant: Plant,
     scenario: Scenario,
-    disturbance: WhiteNoise,
+    disturbance: WhiteNoise | SeaState,
     dt: float,
     control_period_s: float,
     integrator: str,
     rng_noise: np.random.Generator,
 ) -> Prepared:
-    """Validate the run's size and draw its noise (the same for both engines)."""
+    """Validate the run's size and draw its noise and sea (the same for both engines)."""
     if integrator not in INTEGRATORS:
         raise ConfigError("simulation.integrator", integrator, f"must be one of {list(INTEGRATORS)}")
     n = check_run_size(scenario, dt, control_period_s)
@@ -63,12 +75,16 @@ def prepare(
     m = round(control_period_s / dt)
     ref = setpoint_schedule(scenario, dt, n)
     w = disturbance.sample(rng_noise, n, dt)
+    Gw = None
     if integrator == "zoh":
         Phi, Gd, Gw = discretise(plant, dt)
         xi = w @ Gw.T  # the noise's contribution to each step, computed at once
     else:
         Phi, Gd, xi = np.eye(3), np.zeros(3), np.zeros((n, 3))
-    return Prepared(n, m, dt, ref, w, Phi, Gd, np.ascontiguousarray(xi))
+    sea = None
+    if isinstance(disturbance, SeaState) and not disturbance.is_calm:
+        sea = sea_inputs(disturbance, plant, n, dt, rng_noise)
+    return Prepared(n, m, dt, ref, w, Phi, Gd, np.ascontiguousarray(xi), sea, Gw)
 
 
 class Episode:
@@ -90,6 +106,8 @@ class Episode:
         Time between commands [s], a multiple of ``dt``.
     integrator : {"zoh", "rk4"}
     rng_noise : numpy.random.Generator
+    heading_filter : {"none", "notch"}
+        The filter between the compass and the controller (:mod:`adpilot.control.heading_filter`).
     """
 
     def __init__(
@@ -97,13 +115,15 @@ class Episode:
         plant: Plant,
         scenario: Scenario,
         rudder: RudderLimits,
-        disturbance: WhiteNoise,
+        disturbance: WhiteNoise | SeaState,
         dt: float,
         control_period_s: float,
         integrator: str,
         rng_noise: np.random.Generator,
+        heading_filter: str = "none",
     ) -> None:
         pre = prepare(plant, scenario, disturbance, dt, control_period_s, integrator, rng_noise)
+        self.heading_filter = check_heading_filter(heading_filter)
         self.n, self.m, self.dt, self.reference, self.w = pre.n, pre.m, pre.dt, pre.reference, pre.w
         self.plant, self.scenario, self.rudder, self.integrator = plant, scenario, rudder, integrator
         if integrator == "zoh":
@@ -127,7 +147,31 @@ class Episode:
         self.k = 0
         self.applied = 0.0
         self._ref = self.reference.tolist()
-        # a change of the ship at step kc (scenario.change): the changed plant's coefficients and noise
+        #: The sea (None: white noise alone); the wave yaw [rad] and its rate [rad/s] at each step.
+        self.sea = pre.sea
+        self.wave_yaw: list[float] | None = None
+        if self.sea is not None:
+            self.wave_yaw = [0.0] * (self.n + 1)
+            self._wave_rate = [0.0] * (self.n + 1)
+            self._wx = [0.0, 0.0]
+            if self.sea.sp[0] != 0.0:
+                speed = float(self.sea.sp[30])
+                if self.extra is not None:
+                    speed = math.hypot(self.extra[0][0], self.v[0])
+                x1, x2, self.wave_yaw[0], self._wave_rate[0] = wave_yaw_initial(
+                    self.sea.sp, self.psi[0], speed, *self.sea.x0
+                )
+                self._wx = [x1, x2]
+            self._sig = (self.sea.sig[:, 0].tolist(), self.sea.sig[:, 1].tolist(), self.sea.sig[:, 2].tolist())
+            self._gw = pre.gw.tolist() if pre.gw is not None else None
+        # what the controller sees: the measured (and filtered) heading and rate, updated once per period
+        self._tc = float(control_period_s)
+        self._filt: tuple | None = None
+        self._ref_f = math.nan
+        self._meas = (
+            self.psi[0],
+            self.r[0],
+        )  # a change of the ship at step kc (scenario.change): the changed plant's coefficients and noise
         self._kc = self.n + 1
         self._changed: tuple | None = None
         if scenario.change is not None:
@@ -145,6 +189,11 @@ class Episode:
                 gd2.tolist(),
                 (xi2[:, 0].tolist(), xi2[:, 1].tolist(), xi2[:, 2].tolist()),
             )
+            if self.sea is not None:
+                raise ConfigError(
+                    "scenario.change", scenario.change.t_s, "a ship that changes mid-run has no sea state"
+                )
+        self._measure()
 
     @property
     def done(self) -> bool:
@@ -161,10 +210,39 @@ class Episode:
         k = self.k
         return math.isfinite(self.v[k]) and math.isfinite(self.r[k]) and math.isfinite(self.psi[k])
 
-    def observation(self) -> Observation:
-        """What a controller sees now: e = wrap(rin − ψ), ė = −r (a piecewise-constant set-point)."""
+    def _measure(self) -> None:
+        """The heading and rate the controller sees at step k: the compass (with the wave yaw), filtered.
+
+        Called once per control instant (both engines filter in the same order).
+        """
         k = self.k
-        psi, r, rk = self.psi[k], self.r[k], self._ref[k]
+        psi, r = self.psi[k], self.r[k]
+        if self.wave_yaw is not None:
+            psi = psi + self.wave_yaw[k]
+            r = r + self._wave_rate[k]
+        if self.heading_filter == "notch" and self.sea is not None and self.sea.sp[0] != 0.0:
+            rk = self._ref[k]
+            if self._filt is None:
+                self._filt = ([psi, psi, psi, psi], [r, r, r, r], None)
+            if rk != self._ref_f:  # a new leg: the notch at its encounter frequency
+                sp = self.sea.sp
+                wn = notch_frequency(sp[1], sp[30], sp[4], rk)
+                self._filt = (self._filt[0], self._filt[1], notch_coefficients(wn, NOTCH_ZETA, self._tc))
+                self._ref_f = rk
+            sh, sr, c = self._filt
+            psi = biquad_step(c, sh, psi)
+            r = biquad_step(c, sr, r)
+        self._meas = (psi, r)
+
+    def observation(self) -> Observation:
+        """What a controller sees now: e = wrap(rin − ψ_m), ė = −r_m (a piecewise-constant set-point).
+
+        ψ_m, r_m: the measured heading and rate (the hull's, plus the sea's wave yaw, through the
+        heading filter); in calm water without a filter, the hull's own.
+        """
+        k = self.k
+        psi, r = self._meas
+        rk = self._ref[k]
         return Observation(k * self.dt, psi, r, self.v[k], rk, 0.0, wrap_angle(rk - psi), -r)
 
     def advance(self, command: float) -> None:
@@ -186,8 +264,13 @@ class Episode:
             (p00, p01, _), (p10, p11, _), (p20, p21, p22) = phi
             g0, g1, g2 = gd
             xi0, xi1, xi2 = xi
+        if self.sea is not None:
+            self._advance_sea(command, stop)
+            self._measure()
+            return
         if self.extra is not None:
             self._advance_nonlinear(command, stop)
+            self._measure()
             return
         for j in range(k, stop):
             if j == self._kc and self._changed is not None and plant is self.plant:
@@ -212,6 +295,65 @@ class Episode:
                 )
                 v, r, psi = float(x[0]), float(x[1]), float(x[2])
             self.v[j + 1], self.r[j + 1], self.psi[j + 1] = v, r, psi
+        self.applied = applied
+        self.k = stop
+        self._measure()
+
+    def _advance_sea(self, command: float, stop: int) -> None:
+        """:meth:`advance` in a sea: the sea's loads and current held over each step, the wave yaw stepped."""
+        rud = self.rudder
+        amax, rmax, tau = rud.max_angle_rad, rud.max_rate_radps, rud.servo_time_constant_s
+        dt, applied, k, plant = self.dt, self.applied, self.k, self.plant
+        sp = self.sea.sp  # type: ignore[union-attr]
+        wnoise, wind, drift = self._sig
+        wy, wr = self.wave_yaw, self._wave_rate
+        x1, x2 = self._wx
+        waves = sp[0] != 0.0
+        d = np.zeros(6)
+        nl = self.extra is not None
+        if nl:
+            ue, xe, ye = self.extra  # type: ignore[misc]
+            x = np.array([self.v[k], self.r[k], self.psi[k], ue[k], xe[k], ye[k]])
+        else:
+            x = np.array([self.v[k], self.r[k], self.psi[k]])
+            u0 = float(sp[30])
+            if self.integrator == "zoh":
+                (p00, p01, _), (p10, p11, _), (p20, p21, p22) = self._phi
+                g0, g1, g2 = self._gd
+                gw = self._gw
+        for j in range(k, stop):
+            applied = command if rud.unlimited else actuator_step(applied, command, dt, amax, rmax, tau)
+            self.cmd[j] = command
+            self.applied_rudder[j] = applied
+            psi = float(x[2])
+            u = float(x[3]) if nl else u0
+            v = float(x[0])
+            sea_rates(sp, psi, u, v, wind[j], drift[j], d)
+            wj = self.w[j]
+            a0, a1, a2 = d[0] + wj[0], d[1] + wj[1], wj[2]
+            if nl:
+                dd = np.array([a0, a1, a2, d[3], d[4], d[5]])
+                x = rk4_step(lambda xx, uu, _w=dd: plant.derivatives(xx, uu, _w), x, applied, dt)
+                ue[j + 1], xe[j + 1], ye[j + 1] = float(x[3]), float(x[4]), float(x[5])
+                speed = math.sqrt(u * u + v * v)
+            elif self.integrator == "zoh":
+                r = float(x[1])
+                x = np.array(
+                    [
+                        p00 * v + p01 * r + g0 * applied + (gw[0][0] * a0 + gw[0][1] * a1 + gw[0][2] * a2),
+                        p10 * v + p11 * r + g1 * applied + (gw[1][0] * a0 + gw[1][1] * a1 + gw[1][2] * a2),
+                        p20 * v + p21 * r + p22 * psi + g2 * applied + (gw[2][0] * a0 + gw[2][1] * a1 + gw[2][2] * a2),
+                    ]
+                )
+                speed = u0
+            else:
+                dd = np.array([a0, a1, a2])
+                x = rk4_step(lambda xx, uu, _w=dd: plant.derivatives(xx, uu, _w), x, applied, dt)
+                speed = u0
+            if waves:
+                x1, x2, wy[j + 1], wr[j + 1] = wave_yaw_step(sp, x1, x2, wnoise[j], psi, speed, dt)
+            self.v[j + 1], self.r[j + 1], self.psi[j + 1] = float(x[0]), float(x[1]), float(x[2])
+        self._wx = [x1, x2]
         self.applied = applied
         self.k = stop
 

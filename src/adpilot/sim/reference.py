@@ -20,6 +20,7 @@ from ..control.base import Controller, Observation, utility_eq28
 from ..errors import ConfigError
 from ..plant.actuator import RUDDER_PRESETS, RudderLimits
 from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..plant.sea import SeaState
 from ..plant.ship.model import ShipModel
 from .episode import Episode, build_result
 from .plant import (
@@ -80,11 +81,15 @@ def run_config(
     dt: float,
     integrator: str,
     seed: int,
+    heading_filter: str = "none",
 ) -> dict[str, Any]:
     """The run mapping of these parts (the layout of :meth:`RunSpec.to_dict`)."""
+    sim: dict[str, Any] = {"dt_s": float(dt), "integrator": integrator}
+    if heading_filter != "none":
+        sim["heading_filter"] = heading_filter
     return {
         "seed": int(seed),
-        "simulation": {"dt_s": float(dt), "integrator": integrator},
+        "simulation": sim,
         "ship": plant.hull.to_dict() if hasattr(plant, "hull") else plant.particulars.to_dict(),
         "rudder": rudder.to_dict(),
         "disturbance": disturbance.to_dict(),
@@ -99,13 +104,16 @@ def simulate(
     *,
     ship: ShipModel | None = None,
     rudder: RudderLimits | None = None,
-    disturbance: WhiteNoise | None = None,
+    disturbance: WhiteNoise | SeaState | None = None,
     dt: float = 0.01,
     integrator: str = "zoh",
     seed: int = 0,
     reset_controller: bool = True,
     callback: Callable[[int, Observation, float], bool] | None = None,
     config: dict[str, Any] | None = None,
+    heading_filter: str = "none",
+    episode: Callable[..., Episode] | None = None,
+    engine: str = "python",
 ) -> SimResult:
     """Simulate one closed-loop run with the reference engine.
 
@@ -120,7 +128,7 @@ def simulate(
         Paper ship (Table 1) by default.
     rudder : RudderLimits, optional
         ``unlimited`` by default (paper mode).
-    disturbance : WhiteNoise, optional
+    disturbance : WhiteNoise or SeaState, optional
         The ``default`` preset by default.
     dt : float
         Integration step [s].
@@ -135,13 +143,28 @@ def simulate(
         ``callback(k, obs, command) -> bool`` at each control instant; return True to stop early.
     config : dict, optional
         The run mapping to record (default: built from the parts).
+    heading_filter : {"none", "notch"}
+        The filter between the compass and the controller (:mod:`adpilot.control.heading_filter`).
+    episode, engine
+        Internal: the compiled engine passes an :class:`Episode` whose periods its kernel steps, and
+        its name for the result.
 
     Returns
     -------
     SimResult
     """
     ship, rudder, disturbance, seed, rng_noise, rng_ctrl = loop_parts(controller, ship, rudder, disturbance, seed)
-    ep = Episode(ship, scenario, rudder, disturbance, dt, controller.context.control_period_s, integrator, rng_noise)
+    ep = (episode or Episode)(
+        ship,
+        scenario,
+        rudder,
+        disturbance,
+        dt,
+        controller.context.control_period_s,
+        integrator,
+        rng_noise,
+        heading_filter,
+    )
     if reset_controller:
         controller.reset(rng_ctrl)
     else:
@@ -196,8 +219,10 @@ def simulate(
     if n_fail:
         events.insert(0, failure_event(k_fail * ep.dt, fail_reason, n_fail, n_periods))
     X, ref, cmd_arr, app_arr = ep.arrays(n_run)
+    if ep.wave_yaw is not None:
+        diag["wave_yaw"] = ep.wave_yaw[: n_run + 1]
     if config is None:
-        config = run_config(controller, scenario, ship, rudder, disturbance, ep.dt, integrator, seed)
+        config = run_config(controller, scenario, ship, rudder, disturbance, ep.dt, integrator, seed, heading_filter)
     return build_result(
         X,
         ref,
@@ -209,5 +234,5 @@ def simulate(
         config,
         {k: np.asarray(v, dtype=float) for k, v in diag.items()},
         events,
-        "python",
+        engine,
     )

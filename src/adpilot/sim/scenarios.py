@@ -170,6 +170,8 @@ SCENARIOS: dict[str, Scenario] = {
     "narrow-river": Scenario("narrow-river", _deg_setpoints((0, 90), (50, 0), (100, 90)), 150.0),
     "turn-90-long": Scenario("turn-90-long", _deg_setpoints((0, 90)), 300.0),
     "narrow-river-long": Scenario("narrow-river-long", _deg_setpoints((0, 90), (150, 0), (300, 90)), 450.0),
+    # hold the course for ten minutes (a sea state's course keeping: heading RMS and rudder activity)
+    "course-keeping": Scenario("course-keeping", _deg_setpoints((0, 0)), 600.0),
 }
 
 

@@ -36,7 +36,8 @@ from typing import Any
 
 from ..errors import ConfigError, short_repr
 from ..plant.actuator import RUDDER_PRESETS, RudderLimits
-from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise, all_disturbance_presets, disturbance_from_mapping
+from ..plant.sea import SeaState
 from ..plant.ship import PAPER_SHIP, ShipModel, ShipParticulars
 from ..plant.ship.nonlinear import NonlinearHull, NonlinearShip, control_model, plant_of, ship_from_mapping
 from .plant import INTEGRATORS, check_run_size, check_seed
@@ -49,7 +50,7 @@ SPEC_FORMAT_VERSION = 1
 #: Top-level keys of a run specification (``run`` and ``mode`` are informational and ignored on load).
 SPEC_KEYS = ("seed", "simulation", "ship", "rudder", "disturbance", "scenario", "controller")
 _INFO_KEYS = ("run", "mode", "format_version")
-_SIM_KEYS = ("dt_s", "integrator", "time_scale")
+_SIM_KEYS = ("dt_s", "integrator", "time_scale", "heading_filter")
 #: ``simulation.time_scale``: the numbers as given, or every time given for the paper's ship rescaled
 #: to the run's ship (:mod:`adpilot.plant.ship.timescale`, :mod:`adpilot.control.timing`).
 TIME_SCALES = ("as-given", "ship")
@@ -143,9 +144,10 @@ def resolve_mapping(data: Any, where: str = "run") -> dict[str, Any]:
     out["rudder"] = copy.deepcopy(rudder)
     dist = out.get("disturbance", "default")
     if isinstance(dist, str):
-        if dist not in DISTURBANCE_PRESETS:
-            raise ConfigError("disturbance", dist, f"unknown preset; allowed: {sorted(DISTURBANCE_PRESETS)} or a table")
-        dist = DISTURBANCE_PRESETS[dist].to_dict()
+        presets = all_disturbance_presets()
+        if dist not in presets:
+            raise ConfigError("disturbance", dist, f"unknown preset; allowed: {sorted(presets)} or a table")
+        dist = presets[dist].to_dict()
     out["disturbance"] = copy.deepcopy(dist)
     sc = out.get("scenario", "turn-90")
     if isinstance(sc, str):
@@ -257,7 +259,7 @@ class RunSpec:
     scenario : Scenario
     ship : ShipParticulars
     rudder : RudderLimits
-    disturbance : WhiteNoise
+    disturbance : WhiteNoise or SeaState
     dt_s : float
         Integration step [s].
     integrator : {"zoh", "rk4"}
@@ -266,22 +268,27 @@ class RunSpec:
     time_scale_factor : float or None
         Set when the spec was built with ``time_scale = "ship"``: the factor (L/U)/20 s its times
         were rescaled by (``dt_s`` and the controller table hold the rescaled values).
+    heading_filter : {"none", "notch"}
+        The wave filter between the compass and the controller (:mod:`adpilot.control.heading_filter`).
     """
 
     controller_json: str
     scenario: Scenario = field(default_factory=lambda: SCENARIOS["turn-90"])
     ship: ShipParticulars | NonlinearHull = PAPER_SHIP
     rudder: RudderLimits = field(default_factory=lambda: RUDDER_PRESETS["unlimited"])
-    disturbance: WhiteNoise = field(default_factory=lambda: DISTURBANCE_PRESETS["default"])
+    disturbance: WhiteNoise | SeaState = field(default_factory=lambda: DISTURBANCE_PRESETS["default"])
     dt_s: float = 0.01
     integrator: str = "zoh"
     seed: int = 0
     time_scale_factor: float | None = None
+    heading_filter: str = "none"
 
     def __post_init__(self) -> None:
         from ..plant.ship.timescale import check_sampling
+        from .episode import check_heading_filter
 
         check_seed(self.seed)
+        check_heading_filter(self.heading_filter)
         if self.integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", self.integrator, f"must be one of {list(INTEGRATORS)}")
         # builds (and caches) the controller once: validates the table against this ship and rudder
@@ -311,7 +318,7 @@ class RunSpec:
         for k, v in parts.items():
             if isinstance(v, (ShipParticulars, NonlinearHull)):
                 v = v.to_dict()
-            elif isinstance(v, (RudderLimits, WhiteNoise, Scenario)):
+            elif isinstance(v, (RudderLimits, WhiteNoise, SeaState, Scenario)):
                 v = v.to_dict()
             data[k] = v
         return cls.from_dict(data, overrides)
@@ -319,8 +326,6 @@ class RunSpec:
     @classmethod
     def from_dict(cls, data: Any, overrides: dict[str, Any] | None = None) -> RunSpec:
         """Build from a run mapping (shorthands allowed) and optional dotted ``overrides``."""
-        from ..config import config_from_mapping
-
         d = apply_overrides(data, overrides or {})
         sim = d["simulation"]
         for k in sim:
@@ -354,7 +359,7 @@ class RunSpec:
             r.get("servo_time_constant_s", 0.0),
             name=rname,
         )
-        dist = config_from_mapping(WhiteNoise, d["disturbance"], "disturbance")
+        dist = disturbance_from_mapping(d["disturbance"], "disturbance")
         scenario = scenario_from_mapping(d["scenario"])
         ctrl = d["controller"]
         if not isinstance(ctrl, dict):
@@ -400,6 +405,9 @@ class RunSpec:
             integrator=integ if isinstance(integ, str) else short_repr(integ),
             seed=check_seed(d["seed"]),
             time_scale_factor=factor,
+            heading_filter=sim.get("heading_filter", "none")
+            if isinstance(sim.get("heading_filter", "none"), str)
+            else short_repr(sim.get("heading_filter")),
         )
 
     # -- views -----------------------------------------------------------------------------------
@@ -435,7 +443,11 @@ class RunSpec:
         """The full run mapping (TOML/JSON-ready); :meth:`from_dict` of it gives this spec back."""
         out = {
             "seed": self.seed,
-            "simulation": {"dt_s": self.dt_s, "integrator": self.integrator},
+            "simulation": {
+                "dt_s": self.dt_s,
+                "integrator": self.integrator,
+                **({"heading_filter": self.heading_filter} if self.heading_filter != "none" else {}),
+            },
             "ship": self.ship.to_dict(),
             "rudder": self.rudder.to_dict(),
             "disturbance": self.disturbance.to_dict(),

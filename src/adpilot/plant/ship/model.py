@@ -122,6 +122,26 @@ class ShipModel:
             dx = dx + w
         return dx
 
+    def force_to_acceleration(self) -> np.ndarray:
+        """E (3×3): (u̇, v̇, ṙ) = E (X, Y, N) for an external force [N] and moment [N m] (u̇ row zero).
+
+        The inverse of the dimensional mass matrix of eq (24) (rigid body and Clarke's added mass):
+        M = ½ρL³ [[m' − Y'_v̇, (m'x'_G − Y'_ṙ) L], [(m'x'_G − N'_v̇) L, (I'_z − N'_ṙ) L²]]. The linear
+        model's speed is constant: a surge force changes nothing.
+        """
+        if self.source != "clarke":
+            from ...errors import ConfigError
+
+            raise ConfigError("ship", self.source, "external loads need the hull's mass matrix (a Clarke hull)")
+        d = clarke_derivatives(self.particulars)
+        L = self.particulars.length_m
+        q = 0.5 * self.particulars.water_density_kgpm3 * L**3
+        mxg = d.m * d.xg
+        M = q * np.array([[d.m - d.Yv_dot, (mxg - d.Yr_dot) * L], [(mxg - d.Nv_dot) * L, (d.Iz - d.Nr_dot) * L * L]])
+        E = np.zeros((3, 3))
+        E[1:, 1:] = np.linalg.inv(M)
+        return E
+
     # -- derived quantities -----------------------------------------------------------------
     @property
     def eigenvalues(self) -> np.ndarray:

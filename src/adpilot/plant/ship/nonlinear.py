@@ -354,16 +354,48 @@ class NonlinearShip:
         return self._rates(self.coef, u, v, r, delta)
 
     def derivatives(self, x: np.ndarray, delta: float, w: np.ndarray | None = None) -> np.ndarray:
-        """ẋ of ``x`` = [v, r, ψ, u, x, y] with rudder ``delta`` [rad] and noise ``w`` on (v̇, ṙ, ψ̇)."""
+        """ẋ of ``x`` = [v, r, ψ, u, x, y] with rudder ``delta`` [rad] and additive rates ``w``.
+
+        ``w`` has 3 entries (the eq-27 noise on v̇, ṙ, ψ̇) or 6 (also on u̇, ẋ, ẏ: the sea's loads
+        and current, :func:`adpilot.plant.sea.sea_rates`).
+        """
         v, r, psi, u = float(x[0]), float(x[1]), float(x[2]), float(x[3])
         ud, vd, rd = self._rates(self.coef, u, v, r, delta)
         pd, xd, yd = kinematics(u, v, r, psi)
         out = np.array([vd, rd, pd, ud, xd, yd])
         if w is not None:
-            out[0] += w[0]
-            out[1] += w[1]
-            out[2] += w[2]
+            out[: len(w)] += w
         return out
+
+    def force_to_acceleration(self) -> np.ndarray:
+        """E (3×3): (u̇, v̇, ṙ) = E (X, Y, N) for an external force [N] and moment [N m] on the hull.
+
+        The inverse of the model's mass matrix (rigid body and added mass): MMG eq 4 with its
+        dimensional masses; the Mariner's prime masses × ½ρL³ (forces ½ρL²U², moments ½ρL³U²).
+        """
+        c = self.coef
+        if self.kind == "mmg":
+            from .mmg import MMG_LAYOUT
+
+            i = {k: j for j, k in enumerate(MMG_LAYOUT)}
+            m11, m22, mxg, m66 = c[i["m11"]], c[i["m22"]], c[i["mxg"]], c[i["m66"]]
+            Mvr = np.array([[m22, mxg], [mxg, m66]])
+            E = np.zeros((3, 3))
+            E[0, 0] = 1.0 / m11
+            E[1:, 1:] = np.linalg.inv(Mvr)
+            return E
+        from .abkowitz import ABKOWITZ_LAYOUT
+
+        i = {k: j for j, k in enumerate(ABKOWITZ_LAYOUT)}
+        L = c[i["L"]]
+        q = 0.5 * self.particulars.water_density_kgpm3 * L**3
+        m11, m22, m23, m32, m33 = (c[i[k]] for k in ("m11", "m22", "m23", "m32", "m33"))
+        # prime: M' [v̇ L/U², ṙ L²/U²] = [Y/(½ρL²U²), N/(½ρL³U²)]  ⇒  dimensional M = q [[m22, m23 L], [m32 L, m33 L²]]
+        Mvr = q * np.array([[m22, m23 * L], [m32 * L, m33 * L * L]])
+        E = np.zeros((3, 3))
+        E[0, 0] = 1.0 / (q * m11)
+        E[1:, 1:] = np.linalg.inv(Mvr)
+        return E
 
     def initial_state(self, psi0: float) -> np.ndarray:
         """The straight-course state at heading ``psi0``: [v_trim, 0, ψ0, U_0, 0, 0]."""
