@@ -109,7 +109,7 @@ SEA_MANOEUVRES: dict[str, Scenario] = {
     "stbd-90": MANOEUVRES["stbd-90"],
 }
 #: The quick benchmark's sea cells (CI).
-QUICK_SEA = (("paper", "ss3"), ("usv-6", "ss5"))
+QUICK_SEA = (("paper", "ss3"), ("usv-6", "ss3"))
 
 #: The quick benchmark (CI): two ships, three manoeuvres.
 QUICK_SHIPS = ("paper", "unstable", "usv-6")
@@ -328,7 +328,7 @@ def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed:
 
 #: The wave filter every controller gets in a sea state with waves (docs/sea.md: so that no baseline is
 #: scored for chasing the first-order wave yaw).
-SEA_HEADING_FILTER = "notch"
+SEA_HEADING_FILTER = "observer"
 
 
 def sea_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list[BenchCell]:

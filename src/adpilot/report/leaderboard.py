@@ -429,7 +429,7 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by) -> list[str]
         f"{len(ships)} hulls ({', '.join(ships)}) × sea states {', '.join(seas)} (docs/sea.md) × two manoeuvres: "
         "the 90° course change (settling ÷ the calm-water bound, ±2 % of the hull's low-frequency heading) and ten "
         "minutes of course keeping (the compass heading's error RMS, and the rudder's work). In waves every "
-        "controller sees the heading through the notch wave filter.",
+        "controller sees the heading through the wave observer (docs/sea.md).",
         "",
         "| controller | sea | 90° change: settling ÷ bound (geomean) | keeping: heading RMS [°] "
         "| rudder rate RMS [°/s] | reversals / min | travel [°/min] "

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..control.adhdp import schedule_at
 from ..control.base import utility_eq28, wrap_angle
-from ..control.heading_filter import NOTCH_ZETA, biquad_step, notch_coefficients, notch_frequency
+from ..control.heading_filter import NOTCH_ZETA, biquad_step, notch_coefficients, notch_frequency, observer_step
 from ..control.parallel import SELECTION_RULES, select_rudder_code
 from ..control.pid import pid_step
 from ..control.pid_nomoto import scheduled_pd_gains
@@ -121,6 +121,7 @@ _wave_step = _jit(wave_yaw_step)
 _biquad = _jit(biquad_step)
 _notch_coef = _jit(notch_coefficients)
 _notch_freq = _jit(notch_frequency)
+_obs_step = _jit(observer_step)
 
 #: controller family → kernel code
 FAMILIES = {"pid": 0, "adhdp": 1, "rbf": 2, "parallel": 3}
@@ -459,6 +460,8 @@ def run_kernel(
     wave0,
     hf,
     wy_out,
+    obs_refs,
+    obs_mats,
 ):
     """One episode. Fills X (n+1, 3 or 6), cmd_out, app_out (n+1), diag and info; returns (n_run, stop, n_learn, div_k).
 
@@ -468,7 +471,8 @@ def run_kernel(
     ``sea_on``: a sea (:mod:`adpilot.plant.sea`) with packed constants ``sp``, per-step signals ``sig``,
     the ZOH noise matrix ``gw`` and the wave filter's initial [x1, x2, ψ_w, ψ̇_w] ``wave0``; the wave
     yaw goes to ``wy_out``; ``hf`` = 1 puts the notch of :mod:`adpilot.control.heading_filter` between
-    the compass and the controller.
+    the compass and the controller, ``hf`` = 2 the observer (one packed filter per set-point value:
+    ``obs_refs``, ``obs_mats``).
 
     ``stop`` is 1 for a non-finite state (0: ran to the end); ``info`` gets [the leg's target at the
     stop, failed control periods, first failed step, control periods, the first range code
@@ -546,6 +550,8 @@ def run_kernel(
     wrk = wave0[3]
     wy_out[0] = wyk
     notch = hf == 1 and waves
+    observe = hf == 2 and waves
+    xh = np.zeros(5)
     fh = np.zeros(4)
     fr = np.zeros(4)
     fc = np.zeros(5)
@@ -590,6 +596,13 @@ def run_kernel(
                     ref_f = rk
                 psim = _biquad(fc, fh, psim)
                 rm = _biquad(fc, fr, rm)
+            elif observe:
+                io = 0
+                while obs_refs[io] != rk:
+                    io += 1
+                _obs_step(obs_mats[io], xh, psim, applied, k == 0)
+                psim = xh[2]
+                rm = xh[3]
         e = _wrap(rk - psim)
         ed = -rm
         if have_prev:

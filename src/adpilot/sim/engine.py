@@ -255,6 +255,11 @@ def simulate_compiled(
         from ..plant.sea import SEA_LAYOUT
 
         sp, sig, gw = np.zeros(len(SEA_LAYOUT)), np.zeros((1, 3)), np.zeros((3, 3))
+    obs_refs, obs_mats = np.zeros(1), np.zeros((1, 35))
+    if heading_filter == "observer" and sea is not None and sp[0] != 0.0:
+        from .episode import observer_table
+
+        obs_refs, obs_mats = observer_table(ship, sp, pre.reference, controller.context.control_period_s)
     n_run, stop, n_learn, div_k = mod.run_kernel(
         p["fam"],
         p["sign"],
@@ -306,8 +311,10 @@ def simulate_compiled(
         sig,
         gw,
         wave0,
-        1 if heading_filter == "notch" else 0,
+        {"none": 0, "notch": 1, "observer": 2}[heading_filter],
         wy,
+        obs_refs,
+        obs_mats,
     )
     mod.unpack(controller, p)
     events: list[str] = []

@@ -15,7 +15,15 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..control.base import Observation, utility_eq28, wrap_angle, wrap_angles
-from ..control.heading_filter import HEADING_FILTERS, NOTCH_ZETA, biquad_step, notch_coefficients, notch_frequency
+from ..control.heading_filter import (
+    HEADING_FILTERS,
+    NOTCH_ZETA,
+    biquad_step,
+    notch_coefficients,
+    notch_frequency,
+    observer_matrices,
+    observer_step,
+)
 from ..errors import ConfigError
 from ..plant.actuator import RudderLimits, actuator_step
 from ..plant.disturbance import WhiteNoise
@@ -49,6 +57,25 @@ def check_heading_filter(name: object) -> str:
     if not isinstance(name, str) or name not in HEADING_FILTERS:
         raise ConfigError("simulation.heading_filter", name, f"must be one of {list(HEADING_FILTERS)}")
     return name
+
+
+def observer_table(plant: Plant, sp: np.ndarray, reference: np.ndarray, tc: float) -> tuple[np.ndarray, np.ndarray]:
+    """(set-points, packed observers): the wave observer of each leg (:func:`observer_matrices`), both engines.
+
+    The hull model is the first-order Nomoto model of the controller's linear model (a nonlinear
+    hull's linearisation); the wave model is the sea's at the leg's set-point and the nominal speed.
+    """
+    model = plant.linearised if getattr(plant, "kind", "linear") != "linear" else plant
+    nom = model.nomoto
+    refs = np.array(list(dict.fromkeys(reference.tolist())), dtype=float)
+    mats = np.empty((refs.size, 35))
+    for i, rk in enumerate(refs):
+        beta = sp[4] - rk
+        att = min(1.0, sp[5] / sp[6])
+        sigma = sp[3] * abs(math.sin(beta)) * att
+        we = notch_frequency(sp[1], sp[30], sp[4], rk)
+        mats[i] = observer_matrices(nom.K, nom.T, we, sp[2], sigma, tc)
+    return refs, mats
 
 
 def prepare(
@@ -168,6 +195,10 @@ class Episode:
         self._tc = float(control_period_s)
         self._filt: tuple | None = None
         self._ref_f = math.nan
+        self._obs: tuple | None = None
+        if self.heading_filter == "observer" and self.sea is not None and self.sea.sp[0] != 0.0:
+            refs, mats = observer_table(plant, self.sea.sp, self.reference, self._tc)
+            self._obs = ({float(r): mats[i].tolist() for i, r in enumerate(refs)}, [0.0] * 5)
         self._meas = (
             self.psi[0],
             self.r[0],
@@ -232,6 +263,10 @@ class Episode:
             sh, sr, c = self._filt
             psi = biquad_step(c, sh, psi)
             r = biquad_step(c, sr, r)
+        elif self._obs is not None:
+            mats, xh = self._obs
+            observer_step(mats[self._ref[k]], xh, psi, self.applied, k == 0)
+            psi, r = xh[2], xh[3]
         self._meas = (psi, r)
 
     def observation(self) -> Observation:
