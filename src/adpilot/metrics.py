@@ -314,10 +314,18 @@ def rudder_reversals(rudder_rad: np.ndarray, deadband_rad: float = math.radians(
     x = np.asarray(rudder_rad, dtype=float)
     if x.size < 2:
         return 0
+    # only the start and the turning points matter: between them the rudder moves one way
+    moved = np.r_[True, np.diff(x) != 0.0]
+    xs = x[moved]
+    if xs.size < 2:
+        return 0
+    s = np.sign(np.diff(xs))
+    turns = np.nonzero(s[1:] != s[:-1])[0] + 1
+    pts = np.concatenate([xs[:1], xs[turns], xs[-1:]])
     n = 0
     direction = 0  # 0: not yet moved a deadband from the start; +1 / −1: moving up / down
-    ext = float(x[0])
-    for val in x[1:].tolist():
+    ext = float(pts[0])
+    for val in pts[1:].tolist():
         if direction == 0:
             if abs(val - ext) >= deadband_rad:
                 direction = 1 if val > ext else -1
@@ -387,7 +395,7 @@ def _trapz(y: np.ndarray, x: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
 
 
-def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, Any]]:
+def leg_metrics(result: Any, *, settling_band: float = 0.02, keeping: bool = True) -> list[dict[str, Any]]:
     """Per-leg metrics of a :class:`~adpilot.simulate.SimResult`.
 
     Each leg runs from its set-point change to the next (both samples included). The paper's
@@ -395,7 +403,8 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
     lies within the settling band of the set-point; otherwise the leg did not settle, the
     set-point is used as the final value, and ``settling_time_s`` is NaN with a reason (so an
     unsettled leg never reports a number relative to wherever it happened to end).
-    ``overshoot_cmd_pct`` is always against the set-point.
+    ``overshoot_cmd_pct`` is always against the set-point. ``keeping = False`` leaves the
+    course-keeping metrics (:data:`COURSE_KEEPING_NAMES`) NaN (the tuner's inner loop does not need them).
 
     Returns
     -------
@@ -495,11 +504,14 @@ def leg_metrics(result: Any, *, settling_band: float = 0.02) -> list[dict[str, A
             float(np.sum(np.abs(np.diff(rud_full)))) + (abs(float(rud[0])) if i0 == 0 else 0.0)
         )
         wy = getattr(result, "diagnostics", {}).get("wave_yaw")
-        row.update(
-            course_keeping(
-                t, psi, sp_u, result.rudder[i0 : i1 + 1], None if wy is None else np.asarray(wy)[i0 : i1 + 1]
+        if keeping:
+            row.update(
+                course_keeping(
+                    t, psi, sp_u, result.rudder[i0 : i1 + 1], None if wy is None else np.asarray(wy)[i0 : i1 + 1]
+                )
             )
-        )
+        else:
+            row.update(dict.fromkeys(COURSE_KEEPING_NAMES, _NAN))
         row["reasons"] = reasons
         out.append(row)
     return out

@@ -185,3 +185,41 @@ def test_bad_env_options_are_one_line_errors():
     ):
         with pytest.raises(ConfigError):
             gym.make("adpilot/HeadingControl-v1", **kw)
+
+
+@pytest.mark.parametrize("sea, hf", [("ss4", "observer"), ("ss5", "notch"), ("calm", "none")])
+def test_env_runs_in_a_sea_state_and_matches_simulate(sea, hf):
+    # the policy wrapper and the env see the same sea (and the same wave filter) for the same seed
+    from adpilot.sim import RunSpec, run
+    from tests.helpers import policies
+
+    scen = {"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 30.0}]}
+    spec = RunSpec.create(
+        "callable:tests.helpers.policies:pd",
+        scenario=scen,
+        rudder="fast",
+        dt_s=0.05,
+        seed=3,
+        disturbance=sea,
+        heading_filter=hf,
+    )
+    res = run(spec, "python")
+    env = gym.make(
+        "adpilot/HeadingControl-v0",
+        rudder="fast",
+        observation="normalised",
+        dt=0.05,
+        control_period_s=0.5,
+        disturbance=sea,
+        heading_filter=hf,
+    ).unwrapped
+    env.scenario = spec.scenario
+    obs, _ = env.reset(seed=3)
+    headings = []
+    done = False
+    while not done:
+        obs, _, _, done, info = env.step(np.array([policies.pd(obs)], dtype=np.float32))
+        headings.append(info["heading_rad"])
+    np.testing.assert_allclose(headings, res.states[10::10, 2], rtol=0, atol=1e-12)
+    with pytest.raises(Exception, match=r"simulation\.heading_filter"):
+        gym.make("adpilot/HeadingControl-v0", heading_filter="kalman")

@@ -171,6 +171,22 @@ def _spec_from_args(args: argparse.Namespace):
             "--control-period", args.control_period, "a saved controller keeps the period it was trained with"
         )
     rudder = _rudder_flags(args, _rudder(args.rudder))
+    sea_given = [(f, k) for f, k, _ in getattr(args, "sea_flags", ()) if getattr(args, k, None) is not None]
+    if sea_given:
+        from ..plant.sea import SEA_PRESETS
+
+        if args.disturbance not in SEA_PRESETS:
+            f = sea_given[0][0]
+            raise ConfigError(
+                f,
+                getattr(args, sea_given[0][1]),
+                f"needs a sea-state --disturbance ({', '.join(SEA_PRESETS)}), not {args.disturbance!r}",
+            )
+        for f, k in sea_given:
+            args.flags[f"disturbance.{k}"] = f
+            overrides[f"disturbance.{k}"] = getattr(args, k)
+    if getattr(args, "heading_filter", None) is not None:
+        args.flags["simulation.heading_filter"] = "--heading-filter"
     data = {
         "controller": args.controller,
         "scenario": args.scenario,
@@ -178,7 +194,11 @@ def _spec_from_args(args: argparse.Namespace):
         "ship": args.particulars if args.particulars is not None else "paper",
         "disturbance": args.disturbance,
         "seed": 0 if args.seed is None else args.seed,
-        "simulation": {"dt_s": args.dt, "time_scale": args.time_scale},
+        "simulation": {
+            "dt_s": args.dt,
+            "time_scale": args.time_scale,
+            **({"heading_filter": args.heading_filter} if getattr(args, "heading_filter", None) else {}),
+        },
     }
     args.flags["simulation.time_scale"] = "--time-scale"
     return RunSpec.from_dict(data, overrides)

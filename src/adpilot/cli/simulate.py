@@ -14,7 +14,18 @@ from .common import (
     _spec_from_args,
 )
 
-__all__ = ["cmd_simulate", "register"]
+__all__ = ["SEA_FLAGS", "cmd_simulate", "register"]
+
+#: The sea-state flags: (flag, disturbance key, help).
+SEA_FLAGS = (
+    ("--hs", "hs_m", "significant wave height [m]"),
+    ("--tp", "tp_s", "peak period [s]"),
+    ("--wave-from", "wave_from_deg", "where the waves come from [deg, compass]"),
+    ("--wind-speed", "wind_speed_mps", "mean wind speed at 10 m [m/s]"),
+    ("--wind-from", "wind_from_deg", "where the wind comes from [deg, compass]"),
+    ("--current-speed", "current_speed_mps", "current [m/s]"),
+    ("--current-to", "current_to_deg", "where the current sets towards [deg, compass]"),
+)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -28,6 +39,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     mode = "paper" if spec.rudder.unlimited else "realistic"
     meta = write_run(res, args.out, mode=mode, settling_band=args.settling_band)
     for leg in meta["legs"]:
+        if leg.get("initial_deg") is not None and abs(leg["setpoint_deg"] - leg["initial_deg"]) < 1e-9:
+            print(  # course keeping: no step to settle
+                f"leg {leg['leg']} keeps {leg['setpoint_deg']:.1f}°: heading RMS {leg['heading_rms_deg']:.4f}° "
+                f"(mean {leg['heading_mean_error_deg']:.4f}°, wave yaw RMS {leg['wave_yaw_rms_deg']:.4f}°), rudder RMS "
+                f"{leg['rudder_rms_deg']:.3f}°, rate RMS {leg['rudder_rate_rms_degps']:.3f} °/s, "
+                f"{leg['rudder_reversals_per_min']:.1f} reversals/min, travel {leg['rudder_travel_deg']:.1f}°"
+            )
+            continue
         print(
             f"leg {leg['leg']} → {leg['setpoint_deg']:.1f}°: max {leg['max_response_deg']:.4f}°, "
             f"overshoot {leg['overshoot_pct']:.2f} %, delay {leg['delay_time_s']:.4f} s, "
@@ -49,7 +68,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--rudder", choices=["unlimited", "fast", "solas", "small-craft"])
     s.add_argument("--seed", type=_nonneg_int, default=None, help="seed (default 0, or the --config file's)")
     s.add_argument("--particulars", type=_path, metavar="FILE|NAME", help="particulars file, or a fleet ship's name")
-    s.add_argument("--disturbance", default="default", help="disturbance preset: default | none")
+    s.add_argument(
+        "--disturbance",
+        default="default",
+        help="disturbance preset: default | none (the paper's white noise) | calm | ss3 | ss4 | ss5 | ss6 (sea states)",
+    )
+    for flag, key, what in SEA_FLAGS:
+        s.add_argument(flag, type=float, dest=key, help=f"{what} (a sea-state --disturbance's, overridden)")
+    s.add_argument(
+        "--heading-filter",
+        default="none",
+        metavar="none|notch|observer",
+        help="wave filter between the compass and the controller (docs/sea.md; default none)",
+    )
     s.add_argument("--dt", type=float, default=0.01, help="integration step [s] (default 0.01)")
     s.add_argument(
         "--time-scale",
@@ -64,4 +95,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--settling-band", type=float, default=0.02, help="settling band fraction (default 0.02)")
     _engine_flag(s)
     s.add_argument("--out", type=_path, required=True, metavar="DIR")
-    s.set_defaults(func=cmd_simulate, flags={"simulation.dt_s": "--dt", "seed": "--seed"})
+    s.set_defaults(func=cmd_simulate, flags={"simulation.dt_s": "--dt", "seed": "--seed"}, sea_flags=SEA_FLAGS)
+    s.set_defaults(flags={"simulation.dt_s": "--dt", "seed": "--seed", "disturbance": "--disturbance"})

@@ -66,7 +66,10 @@ class HeadingControlEnv(gym.Env):
     particulars : str or None
         A fleet ship name or a TOML file; the paper's Table 1 by default.
     disturbance : str
-        Disturbance preset (``default`` or ``none``).
+        Disturbance preset: ``default`` or ``none`` (the eq-27 white noise), or a sea state
+        (``calm``, ``ss3``–``ss6``: docs/sea.md).
+    heading_filter : {"none", "notch", "observer"}
+        The wave filter between the compass and the agent (:mod:`adpilot.control.heading_filter`).
     dt : float
         Integration step [s].
     control_period_s : float
@@ -112,11 +115,15 @@ class HeadingControlEnv(gym.Env):
         duration_s: float = 300.0,
         random_ships: bool = False,
         ships: tuple[str, ...] | None = None,
+        heading_filter: str = "none",
     ) -> None:
         self.ship = plant_by_name(particulars)
         self.ship_name = particulars or "paper"
         self.rudder = rudder_preset(rudder)
         self.noise = disturbance_preset(disturbance)
+        from ..sim.episode import check_heading_filter
+
+        self.heading_filter = check_heading_filter(heading_filter)
         if reward not in REWARDS:
             raise ConfigError("reward", reward, f"must be one of {list(REWARDS)}")
         self.reward_kind = reward
@@ -169,7 +176,15 @@ class HeadingControlEnv(gym.Env):
         rng_noise, _ = spawn_generators(ep_seed, 2)  # the same split as simulate(seed=ep_seed)
         integrator = "zoh" if self.ship.kind == "linear" else "rk4"
         self._episode = Episode(
-            self.ship, self.scenario, self.rudder, self.noise, self.dt, self.control_period_s, integrator, rng_noise
+            self.ship,
+            self.scenario,
+            self.rudder,
+            self.noise,
+            self.dt,
+            self.control_period_s,
+            integrator,
+            rng_noise,
+            self.heading_filter,
         )
         self._integral = 0.0
         self._leg_step = self._step_of_leg(0)

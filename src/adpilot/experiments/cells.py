@@ -14,6 +14,7 @@ from typing import Any
 
 from ..errors import ConfigError
 from ..plant.actuator import RUDDER_PRESETS, rudder_for_ship
+from ..plant.sea import SEA_PRESETS
 from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, size_class
 from ..plant.ship.nonlinear import NONLINEAR_HULLS, NonlinearHull, load_ship_file, nonlinear_hull
 from ..plant.ship.particulars import ShipParticulars
@@ -334,7 +335,9 @@ SEA_HEADING_FILTER = "observer"
 def sea_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list[BenchCell]:
     """The sea axis: every hull of :data:`SEA_FLEET` (or ``ships``) × :data:`SEA_STATES` × :data:`SEA_MANOEUVRES`.
 
-    ``quick``: :data:`QUICK_SEA`'s (ship, sea) pairs, both manoeuvres.
+    Course keeping in calm water is left out: with nothing to disturb it, every controller holds the
+    course exactly (heading RMS 0, no rudder), as the first full run showed. ``quick``:
+    :data:`QUICK_SEA`'s (ship, sea) pairs, both manoeuvres.
     """
     from dataclasses import replace
 
@@ -343,7 +346,10 @@ def sea_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list
     by = {s.name: s for s in ships}
     pairs = [(s, sea) for s in by for sea in SEA_STATES] if not quick else [p for p in QUICK_SEA if p[0] in by]
     return [
-        BenchCell(name, f"{m}@{sea}", replace(by[name], disturbance=sea)) for name, sea in pairs for m in SEA_MANOEUVRES
+        BenchCell(name, f"{m}@{sea}", replace(by[name], disturbance=sea))
+        for name, sea in pairs
+        for m in SEA_MANOEUVRES
+        if not (m == "keep" and SEA_PRESETS[sea].is_zero)  # calm water: nothing to keep the course against
     ]
 
 

@@ -80,7 +80,7 @@ def evaluate_pid(
     spec = pid_spec(
         cfg, scenario, ship=ship, rudder=rudder, control_period_s=control_period_s, dt=dt, disturbance=disturbance
     )
-    return [leg_metrics(run(spec.with_seed(s), engine), settling_band=settling_band) for s in seeds]
+    return [leg_metrics(run(spec.with_seed(s), engine), settling_band=settling_band, keeping=False) for s in seeds]
 
 
 def pid_spec(

@@ -16,21 +16,29 @@ from .figures import plot_run
 __all__ = ["TRACE_COLUMNS", "write_run"]
 
 TRACE_COLUMNS = ("t_s", "heading_deg", "reference_deg", "rudder_cmd_deg", "rudder_deg", "yaw_rate_degps", "sway_mps")
+#: The trace's further column in a sea state: the first-order wave yaw on the compass.
+WAVE_COLUMN = "wave_yaw_deg"
+
+
+def trace_columns(result) -> tuple[str, ...]:
+    """The trace's columns: :data:`TRACE_COLUMNS`, and :data:`WAVE_COLUMN` for a run in waves."""
+    return TRACE_COLUMNS + ((WAVE_COLUMN,) if "wave_yaw" in result.diagnostics else ())
 
 
 def trace_rows(result) -> np.ndarray:
-    """The trace as an array with :data:`TRACE_COLUMNS`."""
-    return np.column_stack(
-        [
-            result.t,
-            np.degrees(result.heading),
-            np.degrees(result.reference),
-            np.degrees(result.rudder_cmd),
-            np.degrees(result.rudder),
-            np.degrees(result.yaw_rate),
-            result.sway,
-        ]
-    )
+    """The trace as an array with :func:`trace_columns` (the heading is the hull's, the wave yaw apart)."""
+    cols = [
+        result.t,
+        np.degrees(result.heading),
+        np.degrees(result.reference),
+        np.degrees(result.rudder_cmd),
+        np.degrees(result.rudder),
+        np.degrees(result.yaw_rate),
+        result.sway,
+    ]
+    if "wave_yaw" in result.diagnostics:
+        cols.append(np.degrees(result.diagnostics["wave_yaw"]))
+    return np.column_stack(cols)
 
 
 def write_run(result, out: str | Path, *, mode: str, settling_band: float = 0.02) -> dict[str, Any]:
@@ -52,7 +60,7 @@ def write_run(result, out: str | Path, *, mode: str, settling_band: float = 0.02
     }
     write_json(out / "metrics.json", meta)
     rows = trace_rows(result)
-    write_csv(out / "trace.csv", TRACE_COLUMNS, (tuple(float(x) for x in r) for r in rows))
+    write_csv(out / "trace.csv", trace_columns(result), (tuple(float(x) for x in r) for r in rows))
     cfg = dict(result.config)
     cfg["mode"] = {"name": mode, "settling_band": settling_band}
     atomic_write_text(out / "config.toml", dumps_toml(cfg))

@@ -557,7 +557,7 @@ def run_kernel(
     fc = np.zeros(5)
     f_init = False
     ref_f = math.nan
-    st = np.zeros(8)
+    u0 = sp[30]
     while k < n:
         rk = ref[k]
         if rk != ref_prev:
@@ -662,26 +662,102 @@ def run_kernel(
         pe = e
         ped = ed
         end = min(k + m, n)
-        st[0] = v
-        st[1] = r
-        st[2] = psi
-        st[3] = applied
-        st[4] = wx1
-        st[5] = wx2
-        st[6] = wyk
-        st[7] = wrk
-        advance_segment(
-            k, end, cmd, st, xs, x, k1, w3, w6, dsea, nl_scratch, zoh, phi, gd, xi, A, B, pk, pc, wn, unlimited, amax,
-            rmax, tau, dt, sea_on, sp, sig, gw, X, cmd_out, app_out, wy_out,
-        )  # fmt: skip
-        v = st[0]
-        r = st[1]
-        psi = st[2]
-        applied = st[3]
-        wx1 = st[4]
-        wx2 = st[5]
-        wyk = st[6]
-        wrk = st[7]
+        # the inner loop: the same code as advance_segment (a test pins the two; a call per period costs 7×)
+        for j in range(k, end):
+            if unlimited:
+                applied = cmd
+            else:
+                applied = _actuator_step(applied, cmd, dt, amax, rmax, tau)
+            cmd_out[j] = cmd
+            app_out[j] = applied
+            if sea_on:  # adpilot.sim.episode.Episode._advance_sea
+                u = xs[3] if pk != 0 else u0
+                _sea_rates(sp, psi, u, v, sig[j, 1], sig[j, 2], dsea)
+                a0 = dsea[0] + wn[j, 0]
+                a1 = dsea[1] + wn[j, 1]
+                a2 = wn[j, 2]
+                psi_s = psi
+                if pk != 0:
+                    speed = math.sqrt(u * u + v * v)
+                    xs[0] = v
+                    xs[1] = r
+                    xs[2] = psi
+                    w6[0] = a0
+                    w6[1] = a1
+                    w6[2] = a2
+                    w6[3] = dsea[3]
+                    w6[4] = dsea[4]
+                    w6[5] = dsea[5]
+                    _nl_rk4(pk, pc, w6, xs, applied, dt, nl_scratch)
+                    v = xs[0]
+                    r = xs[1]
+                    psi = xs[2]
+                    X[j + 1, 3] = xs[3]
+                    X[j + 1, 4] = xs[4]
+                    X[j + 1, 5] = xs[5]
+                elif zoh:
+                    speed = u0
+                    v, r, psi = (
+                        phi[0, 0] * v
+                        + phi[0, 1] * r
+                        + gd[0] * applied
+                        + (gw[0, 0] * a0 + gw[0, 1] * a1 + gw[0, 2] * a2),
+                        phi[1, 0] * v
+                        + phi[1, 1] * r
+                        + gd[1] * applied
+                        + (gw[1, 0] * a0 + gw[1, 1] * a1 + gw[1, 2] * a2),
+                        phi[2, 0] * v
+                        + phi[2, 1] * r
+                        + phi[2, 2] * psi
+                        + gd[2] * applied
+                        + (gw[2, 0] * a0 + gw[2, 1] * a1 + gw[2, 2] * a2),
+                    )
+                else:
+                    speed = u0
+                    x[0] = v
+                    x[1] = r
+                    x[2] = psi
+                    w3[0] = a0
+                    w3[1] = a1
+                    w3[2] = a2
+                    _rk4(A, B, w3, x, applied, dt, k1)
+                    v = x[0]
+                    r = x[1]
+                    psi = x[2]
+                if waves:
+                    wx1, wx2, wyk, wrk = _wave_step(sp, wx1, wx2, sig[j, 0], psi_s, speed, dt)
+                wy_out[j + 1] = wyk
+            elif zoh:
+                v, r, psi = (
+                    phi[0, 0] * v + phi[0, 1] * r + gd[0] * applied + xi[j, 0],
+                    phi[1, 0] * v + phi[1, 1] * r + gd[1] * applied + xi[j, 1],
+                    phi[2, 0] * v + phi[2, 1] * r + phi[2, 2] * psi + gd[2] * applied + xi[j, 2],
+                )
+            elif pk != 0:
+                xs[0] = v
+                xs[1] = r
+                xs[2] = psi
+                w6[0] = wn[j, 0]
+                w6[1] = wn[j, 1]
+                w6[2] = wn[j, 2]
+                _nl_rk4(pk, pc, w6, xs, applied, dt, nl_scratch)
+                v = xs[0]
+                r = xs[1]
+                psi = xs[2]
+                X[j + 1, 3] = xs[3]
+                X[j + 1, 4] = xs[4]
+                X[j + 1, 5] = xs[5]
+            else:
+                x[0] = v
+                x[1] = r
+                x[2] = psi
+                _rk4(A, B, wn[j], x, applied, dt, k1)
+                v = x[0]
+                r = x[1]
+                psi = x[2]
+            X[j + 1, 0] = v
+            X[j + 1, 1] = r
+            X[j + 1, 2] = psi
         k = end
     if n_run > 0:
         cmd_out[n_run] = cmd_out[n_run - 1]
