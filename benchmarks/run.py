@@ -163,6 +163,31 @@ def bench_mmg_episode() -> None:
             row("  the same, episode only (no reset)", t_c2, t_p2, "reference engine", "≥ 100×", t_p2 / t_c2 >= 100)
 
 
+def bench_sea() -> None:
+    """(issue 18) Runs in a sea state: ten minutes of course keeping in ``ss5`` with the wave observer,
+    compiled against the reference engine; and a Python controller (MPC) whose periods the kernel's
+    inner loop steps, against the same run on the reference engine (the MMG tanker, where the Python
+    RK4 is half of an MPC run)."""
+    from adpilot.experiments.cells import BenchCell, bench_ship, sea_cells
+
+    cells = {c.name: c for c in sea_cells(ships=[bench_ship("paper"), bench_ship("kvlcc2-mmg")])}
+    for name, preset in (("paper/keep@ss5", "pid-tuned"), ("kvlcc2-mmg/keep@ss5", "parallel")):
+        spec = cells[name].spec(preset, seed=0)
+        a = run(spec, "compiled")
+        b = run(spec, "python")
+        assert np.max(np.abs(a.states - b.states)) <= 1e-9 * float(np.max(np.abs(b.states))), "engines disagree"
+        t_c = best_of(lambda s=spec: run(s, "compiled"), 5)
+        t_p = best_of(lambda s=spec: run(s, "python"), 2)
+        row(f"course keeping in ss5 ({name}, {a.t.size - 1} steps, observer), `{preset}`", t_c, t_p,
+            "reference engine")  # fmt: skip
+    for name in ("kvlcc2-mmg/river-stbd", "paper/river-stbd"):
+        ship, man = name.split("/")
+        spec = BenchCell(ship, man, bench_ship(ship)).spec("mpc", seed=0)
+        t_c = best_of(lambda s=spec: run(s, "compiled"), 3)
+        t_p = best_of(lambda s=spec: run(s, "python"), 2)
+        row(f"`mpc` on {name}, its plant stepped by the kernel", t_c, t_p, "reference engine")
+
+
 def bench_batch(n_runs: int) -> None:
     from adpilot.metrics import leg_metrics
 
@@ -390,13 +415,13 @@ def bench_benchmark_quick() -> float:
 
 
 def bench_benchmark_full(quick_s: float) -> None:
-    """The full benchmark from scratch (13 ships × 8 manoeuvres × 7 controllers × 5 seeds: 3640 runs)."""
+    """The full benchmark from scratch (15 ships × 8 manoeuvres and the sea axis, 7 controllers, 5 seeds)."""
     with tempfile.TemporaryDirectory() as d:
         cmd = [sys.executable, "-m", "adpilot", "benchmark", "--out", d, "--quiet", "--workers", "2"]
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True, capture_output=True)
         full = time.perf_counter() - t0
-    name = "`adpilot benchmark` from scratch (3640 runs, 39 bounds, 39 tunes)"
+    name = "`adpilot benchmark` from scratch (140 cells incl. the sea axis, 51 bounds, 45 tunes)"
     row(name, full, quick_s, "the quick one", "≤ 10 min", full <= 600)
 
 
@@ -408,6 +433,7 @@ def main() -> None:
     print(f"adpilot benchmarks on {os.cpu_count()} core(s); this takes a few minutes", file=sys.stderr)
     bench_episode()
     bench_mmg_episode()
+    bench_sea()
     bench_batch(100 if a.fast else 1000)
     bench_fresh_process()
     bench_memory(100 if a.fast else 1000)

@@ -108,3 +108,33 @@ def test_spec_round_trips_the_sea_and_the_filter():
     assert d["disturbance"]["type"] == "sea" and d["simulation"]["heading_filter"] == "observer"
     assert RunSpec.from_dict(d).key() == s.key()
     assert "heading_filter" not in _spec("pid-tuned", "paper", "ss3").to_dict()["simulation"]  # keys of old runs kept
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    "ship, dist, hf", [("paper", "ss5", "observer"), ("kvlcc2-mmg", "ss4", "notch"), ("paper", "default", "none")]
+)
+def test_the_segment_stepper_is_the_kernels_inner_loop(ship, dist, hf):
+    # a kernel controller stepped period by period through advance_segment (the path of MPC and the
+    # policies on the compiled engine) gives the kernel's own episode bit for bit
+    from adpilot.sim import engine as eng
+    from adpilot.sim.reference import simulate
+
+    spec = _spec("pid-tuned", ship, dist, hf)
+    whole = run(spec, "compiled")
+    mod = eng._compiled()
+    stepped = simulate(
+        spec.build_controller(),
+        spec.scenario,
+        ship=spec.plant(),
+        rudder=spec.rudder,
+        disturbance=spec.disturbance,
+        dt=spec.dt_s,
+        integrator=spec.integrator,
+        seed=spec.seed,
+        heading_filter=spec.heading_filter,
+        episode=lambda *a: eng._CompiledEpisode(mod, *a),
+        engine="compiled",
+    )
+    np.testing.assert_array_equal(stepped.states, whole.states)
+    np.testing.assert_array_equal(stepped.rudder, whole.rudder)

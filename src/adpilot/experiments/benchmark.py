@@ -73,6 +73,7 @@ from .cells import (  # re-exported: the cells are defined in adpilot.experiment
     QUICK_SHIPS,
     RIVER_LEG_S,
     SEA_FLEET,
+    SEA_SEEDS,
     SEA_STATES,
     SEEDS,
     TURN_S,
@@ -427,9 +428,13 @@ ADAPTIVE_FROM_LINEARISATION = _adaptive_from_linearisation()
 
 
 def benchmark_plan(
-    cells: list[BenchCell], controllers: tuple[str, ...], seeds: int, pid_tables: dict[str, dict[str, Any]]
+    cells: list[BenchCell],
+    controllers: tuple[str, ...],
+    seeds: int,
+    pid_tables: dict[str, dict[str, Any]],
+    sea_seeds: int | None = None,
 ) -> SweepPlan:
-    """One grid point per (controller, cell), ``seeds`` seeds each."""
+    """One grid point per (controller, cell), ``seeds`` seeds each (a sea cell: ``sea_seeds``, if given)."""
     points = []
     labels = [_label(c) for c in controllers]
     if len(set(labels)) != len(labels):
@@ -443,7 +448,8 @@ def benchmark_plan(
                 table = ADAPTIVE_FROM_LINEARISATION
             spec = cell.spec(table)
             params = {"controller": label, "ship": cell.ship, "manoeuvre": cell.manoeuvre}
-            points.append(SweepPoint(len(points), params, spec))
+            few = tuple(range(sea_seeds)) if sea_seeds is not None and cell.sea is not None else None
+            points.append(SweepPoint(len(points), params, spec, seeds=few))
     return SweepPlan("benchmark", tuple(range(seeds)), tuple(points), ("controller", "ship", "manoeuvre"), BAND)
 
 
@@ -503,7 +509,7 @@ def benchmark(
     t_bounds = time.monotonic() - t0
     tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet) if "pid-cell" in controllers else {}
     t_tune = time.monotonic() - t0 - t_bounds
-    plan = benchmark_plan(cells, controllers, n, tables)
+    plan = benchmark_plan(cells, controllers, n, tables, min(n, SEA_SEEDS) if seeds is None else None)
     s = run_sweep(plan, out, engine=engine, workers=workers, dask=dask, quiet=quiet)
     keys = {spec.key(): p for p, spec in plan.runs()}
     with RunStore(out / "runs.sqlite", create=False) as store:
@@ -513,6 +519,7 @@ def benchmark(
     summary = {
         "quick": quick,
         "seeds": n,
+        "sea_seeds": min(n, SEA_SEEDS) if seeds is None else n,
         "cells": len(cells),
         "controllers": list(controllers),
         "runs": s["runs"],

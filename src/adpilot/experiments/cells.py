@@ -36,6 +36,7 @@ __all__ = [
     "RIVER_LEG_S",
     "SEA_FLEET",
     "SEA_MANOEUVRES",
+    "SEA_SEEDS",
     "SEA_STATES",
     "SEEDS",
     "TURN_S",
@@ -59,9 +60,11 @@ RIVER_LEG_S = 200.0
 BAND = 0.02
 #: The benchmark's disturbances: the paper's white noise (eq 27), calm water, or a sea state.
 DISTURBANCES = ("default", "none", "calm", "ss3", "ss4", "ss5", "ss6")
-#: Seeds per cell (full / quick).
+#: Seeds per cell (full / quick); a sea cell's (the sea axis: its course keeping is 10 minutes of real
+#: time, 100 000 steps on the 6 m USV) is the smaller of SEA_SEEDS and those, unless --seeds is given.
 SEEDS = 5
 QUICK_SEEDS = 2
+SEA_SEEDS = 3
 
 
 def _turn(name: str, deg: float) -> Scenario:

@@ -59,13 +59,15 @@ _MERGED = ("ship", "rudder", "disturbance", "simulation")
 class SweepPoint:
     """One grid point: its index, the swept values (dotted key → value) and its spec (seed 0).
 
-    ``trace_stride`` > 0 stores each run's trace, every ``trace_stride``-th sample (0: metrics only).
+    ``trace_stride`` > 0 stores each run's trace, every ``trace_stride``-th sample (0: metrics only);
+    ``seeds`` replaces the plan's seeds for this point (None: the plan's).
     """
 
     index: int
     params: dict[str, Any]
     spec: RunSpec
     trace_stride: int = 0
+    seeds: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -81,13 +83,13 @@ class SweepPlan:
 
     @property
     def n_runs(self) -> int:
-        """Grid points × seeds."""
-        return len(self.points) * len(self.seeds)
+        """Σ over the grid points of their seeds."""
+        return sum(len(p.seeds if p.seeds is not None else self.seeds) for p in self.points)
 
     def runs(self) -> Iterator[tuple[SweepPoint, RunSpec]]:
         """Every (point, spec with its seed), point-major."""
         for p in self.points:
-            for s in self.seeds:
+            for s in p.seeds if p.seeds is not None else self.seeds:
                 yield p, p.spec.with_seed(s)
 
 
@@ -367,7 +369,9 @@ def run_sweep(
 
             where = f"dask {dask}" if dask else (f"{workers} process(es)" if workers > 1 else "serial")
             print(
-                f"{plan.name}: {plan.n_runs} runs ({len(plan.points)} points × {len(plan.seeds)} seeds): "
+                f"{plan.name}: {plan.n_runs} runs ({len(plan.points)} points × {len(plan.seeds)} seeds"
+                + (", fewer on some" if any(p.seeds is not None for p in plan.points) else "")
+                + "): "
                 f"{n_cached} stored, {len(items)} to run ({where}, {engine} engine)",
                 file=sys.stderr,
                 flush=True,

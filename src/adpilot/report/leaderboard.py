@@ -296,6 +296,7 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
     cell_names = [c.name for c in cells]
     by = {(r["controller"], r["cell"]): r for r in rows}
     n_seeds = len(plan.seeds)
+    sea_seeds = sorted({len(p.seeds) for p in plan.points if getattr(p, "seeds", None) is not None})
     hulls = list({c.ship: getattr(c, "hull", None) for c in cells}.values())
     md = [
         "# Benchmark leaderboard",
@@ -364,7 +365,7 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
         md.append(f"| {cn} | {any_row['bound_s']:.1f} | " + " | ".join(cells_txt) + " |")
     files = []
     if sea_cells:
-        md += _sea_markdown(out, rows, names, sea_cells, by)
+        md += _sea_markdown(out, rows, names, sea_cells, by, sea_seeds[0] if sea_seeds else n_seeds)
         files += ["seas.csv", "heatmap-sea.png", "heatmap-sea.csv", "tradeoff.png", "tradeoff.svg", "tradeoff.csv"]
     atomic_write_text(out / "leaderboard.md", "\n".join(md) + "\n")
     if not cells:
@@ -403,7 +404,7 @@ def _fmt(x: float, digits: int = 2) -> str:
     return "–" if not math.isfinite(x) else f"{x:.{digits}f}"
 
 
-def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by) -> list[str]:
+def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int) -> list[str]:
     """The sea axis: its tables (markdown, seas.csv), its heatmap and the course-keeping trade-off figure."""
     lines = sea_lines(rows)
     cols = (
@@ -426,7 +427,8 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by) -> list[str]
         "",
         "## In a seaway",
         "",
-        f"{len(ships)} hulls ({', '.join(ships)}) × sea states {', '.join(seas)} (docs/sea.md) × two manoeuvres: "
+        f"{len(ships)} hulls ({', '.join(ships)}) × sea states {', '.join(seas)} (docs/sea.md) × two manoeuvres, "
+        f"{n_seeds} seeds each: "
         "the 90° course change (settling ÷ the calm-water bound, ±2 % of the hull's low-frequency heading) and ten "
         "minutes of course keeping (the compass heading's error RMS, and the rudder's work). In waves every "
         "controller sees the heading through the wave observer (docs/sea.md).",
