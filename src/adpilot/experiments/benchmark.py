@@ -220,11 +220,12 @@ def _compute_nonlinear_bound(hull: BenchShip, step: float, lim, kw: dict[str, An
     }
 
 
-def _cached(need, lookup, compute, store, what: str, workers: int, quiet: bool) -> dict:
+def _cached(need, lookup, compute, store, what: str, workers: int, quiet: bool, done: dict | None = None):
     """``{item: value}`` for each item of ``need``, from the cache or computed on the pool.
 
     ``lookup(item)`` gives the cached value (None if absent); the missing items are computed by
-    ``compute`` and kept by ``store(item, result) -> value``.
+    ``compute`` and kept by ``store(item, result) -> value``. ``done`` holds results already computed
+    for some missing items (:func:`_precompute`); ``done is False`` only returns the missing items.
     """
     got: dict = {}
     missing = []
@@ -234,14 +235,44 @@ def _cached(need, lookup, compute, store, what: str, workers: int, quiet: bool) 
             missing.append(item)
         else:
             got[item] = v
-    if missing:
-        _progress(f"benchmark: {what.format(n=len(missing))}", quiet)
-        for item, res in zip(missing, _pool_map(compute, missing, workers), strict=True):
-            got[item] = store(item, res)
+    if done is False:
+        return missing
+    done = done or {}
+    todo = [x for x in missing if x not in done]
+    if todo:
+        _progress(f"benchmark: {what.format(n=len(todo))}", quiet)
+    results = dict(zip(todo, _pool_map(compute, todo, workers), strict=True))
+    for item in missing:
+        got[item] = store(item, done[item] if item in done else results[item])
     return got
 
 
-def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False) -> dict[str, float]:
+def _compute_job(job: tuple[str, tuple]) -> dict[str, Any]:
+    kind, item = job
+    return _compute_bound(item) if kind == "bound" else _tune_one(item)
+
+
+def _precompute(out: Path, cells: list[BenchCell], tune: bool, workers: int, quiet: bool) -> tuple[dict, dict]:
+    """The missing bounds and ``pid-cell`` tunes, computed on one pool (the longest first), not one after the other."""
+    bounds = bench_bounds(out, cells, workers=workers, quiet=True, done=False)
+    tunes = cell_pid_tables(out, cells, workers=workers, quiet=True, done=False) if tune else []
+    jobs = [("tune", x) for x in tunes] + [("bound", x) for x in bounds]
+    if not jobs:
+        return {}, {}
+    _progress(
+        f"benchmark: computing {len(bounds)} time-optimal bound(s) (LP; IPOPT on a nonlinear hull) and tuning "
+        f"pid-cell for {len(tunes)} ship × step case(s) (cached in {out})",
+        quiet,
+    )
+    res = _pool_map(_compute_job, jobs, workers)
+    done_t = {x: r for (k, x), r in zip(jobs, res, strict=True) if k == "tune"}
+    done_b = {x: r for (k, x), r in zip(jobs, res, strict=True) if k == "bound"}
+    return done_b, done_t
+
+
+def bench_bounds(
+    out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False, done: dict | bool | None = None
+) -> dict[str, float]:
     """The settle-in-band bound [s] of every (ship, step) the cells need, keyed ``"ship:step"``.
 
     Cached in ``out/bounds.json`` (one entry per case, keyed by the ship's particulars, the rudder
@@ -266,7 +297,9 @@ def bench_bounds(out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: 
     hulls = {c.ship: c.base_hull for c in cells}
     need = [(hulls[n], s) for n, s in sorted({(c.ship, s) for c in cells for s in c.bound_steps_deg()})]
     what = f"computing {{n}} time-optimal bound(s) (LP; IPOPT on a nonlinear hull; cached in {path})"
-    got = _cached(need, lookup, _compute_bound, store, what, workers, quiet)
+    got = _cached(need, lookup, _compute_bound, store, what, workers, quiet, done)
+    if done is False:
+        return got
     return {f"{hull.name}:{step:g}": v for (hull, step), v in got.items()}
 
 
@@ -373,7 +406,7 @@ def _tune_step(cell: BenchCell) -> float:
 
 
 def cell_pid_tables(
-    out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False
+    out: Path, cells: list[BenchCell], *, workers: int = 1, quiet: bool = False, done: dict | bool | None = None
 ) -> dict[str, dict[str, Any]]:
     """The ``pid-cell`` controller table of every (ship, step), keyed ``"ship:step"`` (cached in ``out/tuned``)."""
     folder = out / "tuned"
@@ -393,7 +426,9 @@ def cell_pid_tables(
     hulls = {c.ship: c.base_hull for c in cells}
     need = [(hulls[n], s) for n, s in sorted({(c.ship, _tune_step(c)) for c in cells})]
     what = f"tuning pid-cell for {{n}} ship × step case(s) (cached in {folder})"
-    got = _cached(need, lookup, _tune_one, store, what, workers, quiet)
+    got = _cached(need, lookup, _tune_one, store, what, workers, quiet, done)
+    if done is False:
+        return got
     return {f"{hull.name}:{step:g}": v for (hull, step), v in got.items()}
 
 
@@ -505,11 +540,12 @@ def benchmark(
             extra = sea_cells(quick, [s for s in ships if s.name in SEA_FLEET])
             cells += [c for c in extra if c.sea in seas]
     cells = list(cells)
-    bounds = bench_bounds(out, cells, workers=workers, quiet=quiet)
-    t_bounds = time.monotonic() - t0
-    tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet) if "pid-cell" in controllers else {}
+    done_b, done_t = _precompute(out, cells, "pid-cell" in controllers, workers, quiet)
+    bounds = bench_bounds(out, cells, workers=workers, quiet=quiet, done=done_b)
+    t_bounds = time.monotonic() - t0  # bounds and tunes now share one pool: this is both
+    tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet, done=done_t) if "pid-cell" in controllers else {}
     t_tune = time.monotonic() - t0 - t_bounds
-    plan = benchmark_plan(cells, controllers, n, tables, min(n, SEA_SEEDS) if seeds is None else None)
+    plan = benchmark_plan(cells, controllers, n, tables, SEA_SEEDS if seeds is None and SEA_SEEDS < n else None)
     s = run_sweep(plan, out, engine=engine, workers=workers, dask=dask, quiet=quiet)
     keys = {spec.key(): p for p, spec in plan.runs()}
     with RunStore(out / "runs.sqlite", create=False) as store:
