@@ -36,7 +36,8 @@ def test_cli_trains_a_fleet_controller_that_simulate_and_benchmark_accept(tmp_pa
     assert {h["ship"] for h in meta["history"]} <= {"paper", "slow"}
     # simulate accepts it on any fleet ship
     res = run(RunSpec.create(str(out), scenario="turn-90", ship="mariner", rudder="fast", dt_s=0.1), "compiled")
-    assert res.engine == "python" and np.all(np.isfinite(res.states))
+    # the agent has no kernel: it runs in Python, its plant stepped by the compiled engine's inner loop
+    assert res.engine == "compiled" and np.all(np.isfinite(res.states))
     # resume to 3 episodes continues the history
     assert main([*args, "--episodes", "3", "--resume", "--out", str(out)]) == 0
     assert len(read_meta(out)[0]["history"]) == 3

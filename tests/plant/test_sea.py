@@ -55,9 +55,10 @@ def test_jonswap_with_gamma_one_is_pierson_moskowitz():
 def test_the_filter_touches_the_slope_spectrum_at_its_peak():
     hs, tp = 1.88, 8.8
     omega_s, sigma = wave_filter_design(hs, tp)
-    res = optimize.minimize_scalar(
-        lambda w: -((w**2 / GRAVITY) ** 2) * float(jonswap(w, hs, tp)), bounds=(0.3, 3.0), method="bounded"
-    )
+    slope = lambda w: (w**2 / GRAVITY) ** 2 * jonswap(w, hs, tp)  # noqa: E731
+    grid = np.geomspace(0.2, 4.0, 7777)  # the slope spectrum has a second, lower hump near 1.5 ω_p
+    w0 = grid[int(np.argmax(slope(grid)))]
+    res = optimize.minimize_scalar(lambda w: -float(slope(w)), bounds=(0.95 * w0, 1.05 * w0), method="bounded")
     assert omega_s == pytest.approx(res.x, rel=1e-3)
     assert sigma**2 == pytest.approx(-res.fun, rel=1e-6)
     lam = 0.1
@@ -123,7 +124,9 @@ def test_encounter_frequency_known_cases():
 
 def test_davenport_integral_and_the_gust_series_variance():
     V = 12.0
-    total, _ = integrate.quad(lambda f: float(davenport(f, V)), 0.0, np.inf, limit=400, points=[0.001, 0.01, 0.1])
+    low, _ = integrate.quad(lambda f: float(davenport(f, V)), 0.0, 1.0, limit=400, points=[0.001, 0.01, 0.1])
+    high, _ = integrate.quad(lambda f: float(davenport(f, V)), 1.0, np.inf, limit=400)
+    total = low + high
     assert total == pytest.approx(6.0 * DAVENPORT_KAPPA * V**2, rel=1e-6)
     t = np.arange(0.0, 200_000.0, 1.0)
     g = gust_series(t, V, np.random.default_rng(3))

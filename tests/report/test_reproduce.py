@@ -171,8 +171,10 @@ def test_the_reproduction_numbers_did_not_change(quick):
 
     with open(Path(__file__).parent / "data" / "table2-quick-before-issue16.csv") as fh:
         before = {(r["mode"], r["scenario"], r["leg"], r["controller"], r["metric"]): r for r in csv.DictReader(fh)}
+    from adpilot.metrics import COURSE_KEEPING_NAMES
+
     now = {(r["mode"], r["scenario"], r["leg"], r["controller"], r["metric"]): r for r in read_table(quick)}
-    assert set(now) == set(before)
+    assert {k for k in now if k[4] not in COURSE_KEEPING_NAMES} == set(before)  # issue 18 added these metrics
     for k, r in before.items():
         for f in ("median", "p10", "p90", "n_valid", "n_seeds"):
             a, b = r[f], now[k][f]

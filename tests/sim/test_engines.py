@@ -48,8 +48,11 @@ def test_compiled_engine_matches_the_reference(preset, rudder, scenario):
 
 
 def test_families_without_a_kernel_run_on_the_reference_engine_silently(capfd):
+    # MPC runs in the reference loop, its plant stepped by the kernel's inner loop: the same result bit for bit
     spec = RunSpec.create("mpc", scenario="turn-90", rudder="fast", seed=1)
-    assert run(spec, "compiled").engine == "python"
+    res = run(spec, "compiled")
+    assert res.engine == "compiled"
+    np.testing.assert_array_equal(res.states, run(spec, "python").states)
     assert "notice" not in capfd.readouterr().err
 
 

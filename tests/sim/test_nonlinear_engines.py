@@ -80,8 +80,8 @@ def test_mpc_is_given_the_linearisation_not_the_truth():
     assert ctrl.config()["weight_rudder_rate"] == 0.045  # the table keeps both options as given
     paper = RunSpec.create("mpc", rudder="fast").build_controller()
     assert not paper.linearised and paper._qp_cfg is paper.cfg
-    res = run(spec, "compiled")  # MPC has no kernel: the reference engine runs it
-    assert res.engine == "python" and res.states.shape[1] == 6
+    res = run(spec, "compiled")  # MPC has no kernel: the reference loop runs it, the kernel steps its plant
+    assert res.engine == "compiled" and res.states.shape[1] == 6
     m = leg_metrics(res)
     assert all(math.isfinite(leg["settling_time_s"]) for leg in m)
 

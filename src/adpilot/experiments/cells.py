@@ -60,6 +60,8 @@ RIVER_LEG_S = 200.0
 BAND = 0.02
 #: The benchmark's disturbances: the paper's white noise (eq 27), calm water, or a sea state.
 DISTURBANCES = ("default", "none", "calm", "ss3", "ss4", "ss5", "ss6")
+#: The fleet cells' (``--disturbance``): the paper's white noise or none; the sea states are the sea axis's.
+FLEET_DISTURBANCES = ("default", "none")
 #: Seeds per cell (full / quick); a sea cell's (the sea axis: its course keeping is 10 minutes of real
 #: time, 100 000 steps on the 6 m USV) is the smaller of SEA_SEEDS and those, unless --seeds is given.
 SEEDS = 5
@@ -178,9 +180,11 @@ def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default
     """
     if rudder is not None and rudder not in RUDDER_PRESETS:
         raise ConfigError("--rudder", rudder, f"unknown preset; allowed: {sorted(RUDDER_PRESETS)}")
-    if disturbance not in DISTURBANCES:
+    if disturbance not in FLEET_DISTURBANCES:
         raise ConfigError(
-            "--disturbance", disturbance, f"must be one of {list(DISTURBANCES)} (none: no noise; calm, ss*: sea states)"
+            "--disturbance",
+            disturbance,
+            f"must be one of {list(FLEET_DISTURBANCES)} (none: calm water; the sea states are the sea axis: --seas)",
         )
     d = disturbance
     if name in NONLINEAR_HULLS:
