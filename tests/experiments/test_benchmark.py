@@ -229,7 +229,7 @@ def test_killed_benchmark_resumes_and_stores_every_run_once(tmp_path):
         "--quiet",
     ]
     partial = kill_once_stored(cmd, out / "runs.sqlite", 3)
-    total = (3 * 3 + 2 * 2) * 2  # (3 ships × 3 manoeuvres + 2 sea pairs (ss3) × 2 manoeuvres) × 2 seeds
+    total = (3 * 3 + 2 * 2) * 2  # (3 ships × 3 manoeuvres + 2 sea pairs × 2 manoeuvres) × 2 seeds
     assert 3 <= partial < total
     done = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr

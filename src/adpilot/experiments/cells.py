@@ -115,7 +115,7 @@ SEA_MANOEUVRES: dict[str, Scenario] = {
     "stbd-90": MANOEUVRES["stbd-90"],
 }
 #: The quick benchmark's sea cells (CI).
-QUICK_SEA = (("paper", "ss3"), ("usv-6", "ss3"))
+QUICK_SEA = (("paper", "ss3"), ("paper", "ss5"))
 
 #: The quick benchmark (CI): two ships, three manoeuvres.
 QUICK_SHIPS = ("paper", "unstable", "usv-6")
