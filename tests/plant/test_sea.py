@@ -264,3 +264,21 @@ def test_the_sea_is_drawn_from_the_seed_alone():
     c = sea_inputs(SEA_PRESETS["ss5"], ship, 500, 0.05, np.random.default_rng(8))
     assert np.array_equal(a.sig, b.sig) and a.x0 == b.x0
     assert not np.array_equal(a.sig, c.sig)
+
+
+def test_the_filters_two_transcriptions_of_its_gain_and_frequency_agree():
+    # wave_yaw_step writes out ω_e and K (numba compiles one function); wave_yaw_initial takes them
+    # from _wave_omega: both must be the same numbers at any heading and speed
+    from adpilot.plant.sea import _wave_omega
+
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        sp = _sp(omega=rng.uniform(0.3, 2.0), sigma=rng.uniform(0.01, 0.1), wavelength=rng.uniform(20, 300),
+                 length=rng.uniform(5, 400), wave_to=rng.uniform(0, 2 * math.pi))  # fmt: skip
+        psi, U = rng.uniform(-4, 4), rng.uniform(0, 15)
+        we, k = _wave_omega(sp, psi, U)
+        _, _, yaw, _ = wave_yaw_step(sp, 0.0, 1.0, 0.0, psi, U, 0.0)  # dt = 0: the output of x2 = 1 is K
+        _, _, _, rate = wave_yaw_step(sp, 1.0, 0.0, 0.0, psi, U, 0.0)  # and of x1 = 1 the rate −K ω_e²
+        assert yaw == pytest.approx(k, rel=1e-14, abs=1e-300)
+        if k != 0.0:
+            assert -rate / k == pytest.approx(we * we, rel=1e-12)
