@@ -133,10 +133,23 @@ def test_random_ships_are_drawn_per_episode():
     assert len(names) >= 4
 
 
+def _drive_pd(env, spec):
+    """The PD policy of tests.helpers.policies through ``env`` on ``spec``'s scenario and seed: headings, last info."""
+    from tests.helpers import policies
+
+    env.scenario = spec.scenario
+    obs, _ = env.reset(seed=spec.seed)
+    headings = []
+    done = False
+    while not done:
+        obs, _, _, done, info = env.step(np.array([policies.pd(obs)], dtype=np.float32))
+        headings.append(info["heading_rad"])
+    return headings, info
+
+
 def test_env_and_simulate_see_the_same_noise_and_the_same_policy_acts_identically():
     # the same callable policy, driven through the env and through simulate() with the same seed
     from adpilot.sim import RunSpec, run
-    from tests.helpers import policies
 
     scen = {"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 30.0}]}
     spec = RunSpec.create("callable:tests.helpers.policies:pd", scenario=scen, rudder="fast", dt_s=0.05, seed=11)
@@ -144,13 +157,7 @@ def test_env_and_simulate_see_the_same_noise_and_the_same_policy_acts_identicall
     env = gym.make(
         "adpilot/HeadingControl-v0", rudder="fast", observation="normalised", dt=0.05, control_period_s=0.5
     ).unwrapped
-    env.scenario = spec.scenario
-    obs, _ = env.reset(seed=11)
-    headings = []
-    done = False
-    while not done:
-        obs, _, _, done, info = env.step(np.array([policies.pd(obs)], dtype=np.float32))
-        headings.append(info["heading_rad"])
+    headings, info = _drive_pd(env, spec)
     np.testing.assert_allclose(headings, res.states[10::10, 2], rtol=0, atol=1e-12)
     from adpilot.metrics import leg_metrics
 
@@ -191,7 +198,6 @@ def test_bad_env_options_are_one_line_errors():
 def test_env_runs_in_a_sea_state_and_matches_simulate(sea, hf):
     # the policy wrapper and the env see the same sea (and the same wave filter) for the same seed
     from adpilot.sim import RunSpec, run
-    from tests.helpers import policies
 
     scen = {"name": "t", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 30.0}]}
     spec = RunSpec.create(
@@ -213,13 +219,7 @@ def test_env_runs_in_a_sea_state_and_matches_simulate(sea, hf):
         disturbance=sea,
         heading_filter=hf,
     ).unwrapped
-    env.scenario = spec.scenario
-    obs, _ = env.reset(seed=3)
-    headings = []
-    done = False
-    while not done:
-        obs, _, _, done, info = env.step(np.array([policies.pd(obs)], dtype=np.float32))
-        headings.append(info["heading_rad"])
+    headings, _ = _drive_pd(env, spec)
     np.testing.assert_allclose(headings, res.states[10::10, 2], rtol=0, atol=1e-12)
     with pytest.raises(Exception, match=r"simulation\.heading_filter"):
         gym.make("adpilot/HeadingControl-v0", heading_filter="kalman")

@@ -373,10 +373,6 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
     # heatmap: controllers (best first) × cells grouped by ship
     vals = np.array([[by[(n, cn)]["settling_ratio_median"] for cn in cell_names] for n in names])
     marks = [[_mark(by[(n, cn)]) for cn in cell_names] for n in names]
-    groups = []
-    for ship in dict.fromkeys(c.ship for c in cells):
-        idx = [i for i, c in enumerate(cells) if c.ship == ship]
-        groups.append((ship, idx[0], idx[-1]))
     plot_heatmap(
         vals,
         names,
@@ -386,7 +382,7 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
         title="settling time ÷ time-optimal bound (median over seeds; × overshoot > 5 %, ∞ never settles, "
         "D diverged, F failed)",
         colorbar_label="settling ÷ bound",
-        groups=groups,
+        groups=_ship_groups(cells),
     )
     write_csv(
         out / "heatmap.csv",
@@ -398,6 +394,15 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
         ),
     )
     return ["leaderboard.md", "leaderboard.csv", "controllers.csv", "heatmap.png", "heatmap.csv", *files]
+
+
+def _ship_groups(cells) -> list[tuple[str, int, int]]:
+    """The heatmap's column groups: (ship, first column, last column) of each ship's cells."""
+    groups = []
+    for ship in dict.fromkeys(c.ship for c in cells):
+        idx = [i for i, c in enumerate(cells) if c.ship == ship]
+        groups.append((ship, idx[0], idx[-1]))
+    return groups
 
 
 def _fmt(x: float, digits: int = 2) -> str:
@@ -481,10 +486,6 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
             marks[i][j] = {"failed": "F", "diverged": "D"}.get(r.get("_outcome", ""), "")
             if not marks[i][j] and not math.isfinite(vals[i, j]):
                 marks[i][j] = "∞"
-    groups = []
-    for ship in ships:
-        idx = [i for i, c in enumerate(sea_cells) if c.ship == ship]
-        groups.append((ship, idx[0], idx[-1]))
     plot_heatmap(
         vals,
         names,
@@ -494,7 +495,7 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
         title="in a seaway: 90° change, settling ÷ calm bound; keeping, heading RMS ÷ the cell's best "
         "(median over seeds; ∞ never settles, D diverged, F failed)",
         colorbar_label="ratio",
-        groups=groups,
+        groups=_ship_groups(sea_cells),
     )
     write_csv(
         out / "heatmap-sea.csv",
