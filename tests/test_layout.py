@@ -38,6 +38,7 @@ def test_no_top_level_module_is_a_layer_in_disguise():
         "plant",
         "report",
         "sim",
+        "wire",
         "simulate",
         "__main__",
     }
