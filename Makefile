@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 OUT    ?= results
 SEEDS  ?= 20
 
-.PHONY: reproduce reproduce-quick benchmark benchmark-quick learning test lint bench clean
+.PHONY: reproduce reproduce-quick benchmark benchmark-quick learning test lint bench clean signalk
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -49,9 +49,24 @@ learning: $(VENV)/.dev
 	$(BIN)/adpilot learning --out $(OUT)-learning/ablation --ablation --seeds 2 --episodes 80 --eval-every 20
 	$(BIN)/adpilot adapt --out $(OUT)-learning/adapt --controllers on=adhdp-trained,frozen=frozen:adhdp-trained,pid=pid-tuned,mpc=mpc-adaptive
 
-# the suite on every core (pytest-xdist; TEST_WORKERS=1 runs it in one process)
+# A real Signal K server for tests/wire/test_signalk.py (npm, into .cache/signalk; docs/wire.md).
+# 2.23.0 is the newest release that runs on Node 20; --ignore-scripts skips an install-telemetry script.
+SIGNALK_VERSION ?= 2.23.0
+SIGNALK_DIR     ?= .cache/signalk
+$(SIGNALK_DIR)/.installed:
+	npm install -g --prefix $(SIGNALK_DIR) --ignore-scripts --no-audit --no-fund --loglevel=error \
+	  signalk-server@$(SIGNALK_VERSION)
+	touch $@
+
+signalk: $(SIGNALK_DIR)/.installed
+
+# the suite on every core (pytest-xdist; TEST_WORKERS=1 runs it in one process); the Signal K server
+# is installed first where npm is (without it, that one test says why it skipped)
 TEST_WORKERS ?= auto
 test: $(VENV)/.dev
+	@if command -v npm >/dev/null 2>&1; then $(MAKE) --no-print-directory signalk || \
+	  echo "signalk-server could not be installed: the real-server test will be skipped"; \
+	else echo "npm not found: the Signal K tests will be skipped (pynmea2 still checks every sentence)"; fi
 	$(BIN)/python -m pytest -n $(TEST_WORKERS)
 
 lint: $(VENV)/.dev
