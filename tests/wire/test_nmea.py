@@ -47,7 +47,9 @@ def test_checksum_matches_the_published_sentences_and_pynmea2():
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.text(alphabet=st.characters(min_codepoint=32, max_codepoint=126, blacklist_characters="$*!\\^~"), max_size=70))
+@given(
+    st.text(alphabet=st.characters(min_codepoint=32, max_codepoint=126, blacklist_characters="$*!\\^~"), max_size=70)
+)
 def test_checksum_is_pynmea2s_on_any_body(body):
     assert int(nmea.checksum(body), 16) == pynmea2.NMEASentence.checksum(body)
 

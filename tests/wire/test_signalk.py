@@ -138,8 +138,22 @@ class Monitor(threading.Thread):
 @pytest.mark.skipif(signalk.why_no_server() is not None, reason=str(signalk.why_no_server()))
 def test_a_real_signalk_server_reads_the_sil_and_passes_targets_to_the_autopilot(tmp_path):
     sil = start(
-        ["sil", "--nmea", "tcp-listen://127.0.0.1:0", "--speed", "1", "--duration", "900", "--quiet"]
-        + ["--sentences", "HDT,ROT,RSA,RMC,VTG", "--initial-heading-deg", "40", "--heading-deg", "70"]
+        [
+            "sil",
+            "--nmea",
+            "tcp-listen://127.0.0.1:0",
+            "--speed",
+            "1",
+            "--duration",
+            "900",
+            "--quiet",
+            "--sentences",
+            "HDT,ROT,RSA,RMC,VTG",
+            "--initial-heading-deg",
+            "40",
+            "--heading-deg",
+            "70",
+        ]
     )
     server = mon = ap = None
     try:
@@ -148,15 +162,29 @@ def test_a_real_signalk_server_reads_the_sil_and_passes_targets_to_the_autopilot
         server = signalk.Server(tmp_path, port)
         log = tmp_path / "autopilot.jsonl"
         ap = start(
-            ["autopilot", "--nmea", f"tcp://127.0.0.1:{port}", "--nmea", f"tcp://127.0.0.1:{server.nmea}"]
-            + ["--log", str(log), "--quiet", "--reconnect-s", "0.5"]
+            [
+                "autopilot",
+                "--nmea",
+                f"tcp://127.0.0.1:{port}",
+                "--nmea",
+                f"tcp://127.0.0.1:{server.nmea}",
+                "--log",
+                str(log),
+                "--quiet",
+                "--reconnect-s",
+                "0.5",
+            ]
         )
         api = "/signalk/v1/api/vessels/self/"
         server.wait_value(api + "navigation/headingTrue")
         time.sleep(1.0)
         # the server's values are the ones the sil wrote (the ship is turning: they change)
         first = None
-        for kind, path in (("HDT", "navigation/headingTrue"), ("ROT", "navigation/rateOfTurn"), ("RSA", "steering/rudderAngle")):
+        for kind, path in (
+            ("HDT", "navigation/headingTrue"),
+            ("ROT", "navigation/rateOfTurn"),
+            ("RSA", "steering/rudderAngle"),
+        ):
             rec = server.get(api + path)
             assert rec["sentence"] == kind and rec["$source"] == "sil.II"
             _, ours_of, _ = PATHS[kind]
@@ -180,7 +208,10 @@ def test_a_real_signalk_server_reads_the_sil_and_passes_targets_to_the_autopilot
             time.sleep(0.2)
         assert tgt == pytest.approx(math.radians(77.0), abs=1e-6)
         # a destination set through the server's course API: it emits APB, the autopilot steers for it
-        server.put("/signalk/v2/api/vessels/self/navigation/course/destination", {"position": {"latitude": 60.1, "longitude": 11.2}})
+        server.put(
+            "/signalk/v2/api/vessels/self/navigation/course/destination",
+            {"position": {"latitude": 60.1, "longitude": 11.2}},
+        )
         t_end = time.monotonic() + 15
         bearing = None
         targets = []

@@ -120,6 +120,8 @@ def cmd_sil(args: argparse.Namespace) -> int:
     target = None if args.heading_deg is None else math.radians(args.heading_deg)
     if target is not None and not math.isfinite(target):
         raise ConfigError("--heading-deg", args.heading_deg, "must be a finite heading in degrees")
+    if cfg.latency_s > 0.0 and math.isinf(speed):
+        raise ConfigError("--latency-s", cfg.latency_s, "needs a finite --speed (as fast as it can has no wall clock)")
     ship = SilShip(spec, cfg, args.duration, math.radians(args.initial_heading_deg), target)
     if args.out is not None:
         Path(args.out).mkdir(parents=True, exist_ok=True)

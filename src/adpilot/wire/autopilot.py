@@ -155,6 +155,8 @@ class Autopilot:
         self._last_midships = -math.inf
         self.orders = 0
         self.beats = 0
+        #: The mean interval between headings [autopilot-clock s] (an EMA).
+        self.heading_interval = math.inf
         if config.engage:
             self.engage(time.monotonic())
 
@@ -254,6 +256,11 @@ class Autopilot:
             diff_rate = wrap_angle(h - self._prev_heading[0]) / dt_clock
         else:
             diff_rate = None
+        if self._prev_heading is not None and wall > self._prev_heading[1]:
+            gap = (wall - self._prev_heading[1]) * self.cfg.time_factor
+            self.heading_interval = (
+                gap if math.isinf(self.heading_interval) else 0.8 * self.heading_interval + 0.2 * gap
+            )
         self._prev_heading = (h, wall)
         self.heading, self.heading_wall = h, wall
         out: list[str] = []
@@ -270,12 +277,15 @@ class Autopilot:
             now = self.beats * self.period
             self.beats += 1
         else:
+            # the first heading within half a heading interval (at most half a period) of the instant due
             now = self.clock(wall)
-            if now < self.next_due - 0.5 * self.period:
+            tol = 0.5 * min(self.period, self.heading_interval)
+            if now < self.next_due - tol:
                 return out
-            self.next_due = max(self.next_due + self.period, now + 0.5 * self.period)
-            if self.next_due < now:
+            if now - self.next_due > tol:  # the first instant, or late: a new grid from now
                 self.next_due = now + self.period
+            else:
+                self.next_due += self.period
         fresh_rate = self.rate is not None and wall - self.rate_wall <= self.cfg.watchdog_s
         r = self.rate if fresh_rate else (diff_rate if diff_rate is not None else 0.0)
         rate_source = "ROT" if fresh_rate else ("heading" if diff_rate is not None else "none")

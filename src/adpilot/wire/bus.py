@@ -45,6 +45,8 @@ MAX_LINE = 256
 READ_CHUNK = 65536
 #: Bytes queued for one link before its oldest lines are dropped.
 MAX_OUT = 65536
+#: The kernel's send buffer of a TCP link [bytes]: small, so that a slow reader gets drops, not seconds-old data.
+SNDBUF = 32768
 #: A peer that has not read for this long [s] while its output overflows is disconnected.
 STALL_S = 5.0
 #: Serial speeds accepted (NMEA 0183: 4800; "high speed": 38400).
@@ -206,6 +208,7 @@ class Bus:
             s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
             s.setblocking(False)
             s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SNDBUF)
             try:
                 s.connect((ep.host, ep.port))
             except BlockingIOError:
@@ -315,6 +318,7 @@ class Bus:
                         break
                     c.setblocking(False)
                     c.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                    c.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SNDBUF)
                     link = Link(f"{addr[0]}:{addr[1]}", "tcp-accepted", c.fileno(), sock=c, peer=addr)
                     self.links[c.fileno()] = link
                     self.sel.register(c, selectors.EVENT_READ, "link")

@@ -1,0 +1,67 @@
+"""``adpilot sil`` and ``adpilot autopilot`` on bad input: one line naming the flag, exit 2, no traceback;
+and a run stopped by a signal keeps what it computed."""
+
+import json
+import signal
+import time
+
+import pytest
+
+from adpilot.cli import main
+from adpilot.wire.loopback import start, wait_port
+
+
+@pytest.mark.parametrize(
+    ("argv", "field"),
+    [
+        (["sil", "--speed", "-3"], "--speed"),
+        (["sil", "--speed", "fast"], "--speed"),
+        (["sil", "--speed", "nan"], "--speed"),
+        (["sil", "--nmea", "http://x:1"], "--nmea"),
+        (["sil", "--nmea", "tcp-listen://127.0.0.1:99999"], "--nmea"),
+        (["sil", "--nmea", "serial://ttyUSB0"], "--nmea"),
+        (["sil", "--nmea", "serial:///dev/ttyUSB0?baud=1234"], "--nmea"),
+        (["sil", "--duration", "0"], "--duration"),
+        (["sil", "--duration", "1e9"], "--duration"),
+        (["sil", "--drop", "1.0"], "--drop"),
+        (["sil", "--sentences", "HDT,GGA"], "--sentences"),
+        (["sil", "--sentences", ""], "--sentences"),
+        (["sil", "--talker", "hello"], "--talker"),
+        (["sil", "--heading-decimals", "9"], "--heading-decimals"),
+        (["sil", "--latency-s", "-1"], "--latency-s"),
+        (["sil", "--rudder-from", "nobody"], "--rudder-from"),
+        (["sil", "--latency-s", "0.2", "--speed", "max"], "--latency-s"),
+        (["sil", "--heading-deg", "inf"], "--heading-deg"),
+        (["sil", "--particulars", "no-such-ship"], "ship"),
+        (["sil", "--controller", "pid-tunned"], "controller"),
+        (["sil", "--nmea", "tcp-listen://192.0.2.1:10110"], "--nmea"),  # an address this host does not have
+        (["autopilot"], "--nmea"),
+        (["autopilot", "--nmea", "tcp://:10110"], "--nmea"),
+        (["autopilot", "--nmea", "tcp://127.0.0.1:1", "--watchdog-s", "0"], "--watchdog-s"),
+        (["autopilot", "--nmea", "tcp://127.0.0.1:1", "--rudder-limit-deg", "-5"], "--rudder-limit-deg"),
+        (["autopilot", "--nmea", "tcp://127.0.0.1:1", "--accept-talkers", "H"], "--accept-talkers"),
+        (["autopilot", "--nmea", "tcp://127.0.0.1:1", "--accept-talkers", ","], "--accept-talkers"),
+        (["autopilot", "--nmea", "tcp://127.0.0.1:1", "--clock", "sun"], "--clock"),
+        (["autopilot", "--nmea", "tcp://127.0.0.1:1", "--time-factor", "-1"], "--time-factor"),
+        (["autopilot", "--nmea", "tcp://127.0.0.1:1", "--duration", "-1"], "--duration"),
+        (["autopilot", "--nmea", "serial:///nonexistent/tty"], "--nmea"),
+    ],
+)
+def test_bad_input_is_one_line_naming_the_flag_and_exit_2(capsys, argv, field):
+    assert main(argv + (["--quiet"] if "--quiet" not in argv else [])) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("adpilot: error:"), err
+    assert field in err[0] and "Traceback" not in err[0]
+
+
+def test_sigterm_ends_the_sil_and_writes_what_it_ran(tmp_path):
+    p = start(["sil", "--nmea", "tcp-listen://127.0.0.1:0", "--speed", "5", "--out", str(tmp_path), "--quiet"])
+    wait_port(p)
+    time.sleep(1.5)
+    p.send_signal(signal.SIGTERM)
+    p.wait(60)
+    assert p.returncode == 0
+    meta = json.loads((tmp_path / "sil.json").read_text())
+    assert 2.0 < meta["ship_s"] < 60.0
+    trace = (tmp_path / "trace.csv").read_text().splitlines()
+    assert len(trace) == round(meta["ship_s"] / 0.01) + 2  # header + every step from t = 0
