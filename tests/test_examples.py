@@ -21,3 +21,10 @@ def test_compare_controllers_example_runs(capsys):
     runpy.run_path(str(EX / "compare_controllers.py"), run_name="__main__")
     out = capsys.readouterr().out
     assert "time-optimal bound" in out and out.count("× bound") == 5
+
+
+def test_wire_loopback_example_runs(tmp_path):
+    mod = runpy.run_path(str(EX / "wire_loopback.py"))
+    rows = mod["main"]([str(tmp_path), "--quick"])
+    assert len(rows) == 1 and abs(rows[0]["ratio"] - 1.0) < 0.02
+    assert (tmp_path / "wire-loopback.csv").read_text().count("\n") == 2

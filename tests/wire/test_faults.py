@@ -15,55 +15,10 @@ import pytest
 
 from adpilot.wire import nmea
 from adpilot.wire.loopback import start, wait_port
+from tests.helpers.wire import Peer
 
 R = math.radians
 WATCHDOG_S = 0.5
-
-
-class Peer(threading.Thread):
-    """A TCP client: ``send(line)``; every line it reads is kept with its arrival time."""
-
-    def __init__(self, port: int, read: bool = True, rcvbuf: int | None = None) -> None:
-        super().__init__(daemon=True)
-        self.sock = socket.socket()
-        if rcvbuf is not None:  # before connecting, so that the window stays small
-            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
-        self.sock.settimeout(10)
-        self.sock.connect(("127.0.0.1", port))
-        self.lines: list[tuple[float, bytes]] = []
-        self.read = read
-        self.alive = True
-        if read:
-            self.start()
-
-    def run(self) -> None:
-        buf = b""
-        while self.alive:
-            try:
-                data = self.sock.recv(65536)
-            except OSError:
-                return
-            if not data:
-                return
-            buf += data
-            *lines, buf = buf.split(b"\n")
-            now = time.monotonic()
-            self.lines += [(now, ln.strip()) for ln in lines]
-
-    def send(self, data: bytes | str) -> None:
-        self.sock.sendall(data if isinstance(data, bytes) else (data + "\r\n").encode())
-
-    def orders(self, since: float = 0.0) -> list[tuple[float, float]]:
-        return [
-            (t, math.degrees(nmea.parse(ln).order_rad)) for t, ln in list(self.lines) if b"ROR" in ln and t >= since
-        ]
-
-    def close(self) -> None:
-        self.alive = False
-        try:
-            self.sock.close()
-        except OSError:
-            pass
 
 
 def wait_for(cond, timeout: float, what: str) -> None:

@@ -5,10 +5,8 @@ to ``adpilot autopilot``."""
 
 import json
 import math
-import socket
-import threading
+import os
 import time
-from collections import deque
 
 import pytest
 
@@ -16,10 +14,14 @@ from adpilot.wire import nmea
 from adpilot.wire.loopback import start, wait_port
 from adpilot.wire.sil import SilConfig, SilShip
 from tests.helpers import signalk
+from tests.helpers.wire import Peer
 from tests.wire.test_nmea import writers
 
+#: CI sets ADPILOT_REQUIRE_SIGNALK=1 where npm is: then a missing server fails instead of skipping.
+REQUIRED = os.environ.get("ADPILOT_REQUIRE_SIGNALK") == "1"
+
 pytestmark = pytest.mark.skipif(
-    signalk.node() is None or signalk.parser_dir() is None,
+    not REQUIRED and (signalk.node() is None or signalk.parser_dir() is None),
     reason="node or @signalk/nmea0183-signalk missing (make signalk installs them); pynmea2 still checks every "
     "sentence in test_nmea.py",
 )
@@ -94,48 +96,7 @@ def test_the_signalk_parser_refuses_each_of_our_sentences_with_a_wrong_checksum(
         assert "error" in r and "invalid" in r["error"], r
 
 
-class Monitor(threading.Thread):
-    """A client of the sil that records every sentence it reads (wall time, message), and can send."""
-
-    def __init__(self, port: int) -> None:
-        super().__init__(daemon=True)
-        self.sock = socket.create_connection(("127.0.0.1", port), timeout=30)
-        self.seen: dict[str, deque] = {}
-        self.running = True
-        self.start()
-
-    def run(self) -> None:
-        buf = b""
-        while self.running:
-            try:
-                data = self.sock.recv(65536)
-            except OSError:
-                return
-            if not data:
-                return
-            buf += data
-            *lines, buf = buf.split(b"\n")
-            now = time.monotonic()
-            for ln in lines:
-                try:
-                    m = nmea.parse(ln)
-                except nmea.SentenceError:
-                    continue
-                self.seen.setdefault(ln[3:6].decode(), deque(maxlen=400)).append((now, m))
-
-    def recent(self, kind: str, seconds: float = 3.0):
-        now = time.monotonic()
-        return [m for t, m in list(self.seen.get(kind, ())) if now - t <= seconds]
-
-    def send(self, line: str) -> None:
-        self.sock.sendall((line + "\r\n").encode())
-
-    def close(self) -> None:
-        self.running = False
-        self.sock.close()
-
-
-@pytest.mark.skipif(signalk.why_no_server() is not None, reason=str(signalk.why_no_server()))
+@pytest.mark.skipif(not REQUIRED and signalk.why_no_server() is not None, reason=str(signalk.why_no_server()))
 def test_a_real_signalk_server_reads_the_sil_and_passes_targets_to_the_autopilot(tmp_path):
     sil = start(
         [
@@ -158,7 +119,7 @@ def test_a_real_signalk_server_reads_the_sil_and_passes_targets_to_the_autopilot
     server = mon = ap = None
     try:
         port = wait_port(sil)
-        mon = Monitor(port)
+        mon = Peer(port)
         server = signalk.Server(tmp_path, port)
         log = tmp_path / "autopilot.jsonl"
         ap = start(
@@ -188,7 +149,7 @@ def test_a_real_signalk_server_reads_the_sil_and_passes_targets_to_the_autopilot
             rec = server.get(api + path)
             assert rec["sentence"] == kind and rec["$source"] == "sil.II"
             _, ours_of, _ = PATHS[kind]
-            written = [ours_of(m) for m in mon.recent(kind)]
+            written = [ours_of(m) for m in mon.messages(kind, 3.0)]
             assert written, kind
             assert min(abs(rec["value"] - w) for w in written) <= 1e-6, (kind, rec["value"], written[-3:])
             if kind == "HDT":

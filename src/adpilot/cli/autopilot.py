@@ -12,7 +12,7 @@ import sys
 
 from ..errors import ConfigError
 from .common import _path
-from .sil import _Stop, ship_flags, spec_of
+from .sil import _Stop, nmea_flag, open_endpoints, ship_flags, spec_of
 
 __all__ = ["cmd_autopilot", "register"]
 
@@ -110,13 +110,7 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
 
     old = {s: signal.signal(s, engage_signal) for s in (signal.SIGUSR1, signal.SIGUSR2)}
     try:
-        for ep in endpoints:
-            try:
-                where = bus.open(ep)
-            except OSError as exc:
-                raise ConfigError("--nmea", str(ep), f"cannot open it: {exc.strerror or exc}") from None
-            if "listen" in ep.scheme:
-                print(f"autopilot: listening on {ep.scheme}://{where[0]}:{where[1]}", flush=True)
+        open_endpoints(bus, endpoints, "autopilot")
         print(
             f"autopilot: {controller.config().get('name', 'controller')} every {ap.period:g} s, rudder limit "
             f"±{limit:g}°, watchdog {cfg.watchdog_s:g} s, {'engaged' if args.engage else 'standby'} "
@@ -151,12 +145,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``autopilot`` sub-command to ``sub``."""
     s = sub.add_parser("autopilot", help="run a controller as an NMEA 0183 heading autopilot")
     ship_flags(s, sea=False)
-    s.add_argument(
-        "--nmea",
-        action="append",
-        metavar="URL",
-        help="endpoint, repeatable: tcp://HOST:PORT, tcp-listen://, udp-listen://, udp://, serial:///dev/X?baud=4800",
-    )
+    nmea_flag(s, "at least one")
     s.add_argument("--engage", action="store_true", help="start engaged (default: standby until engaged)")
     s.add_argument("--heading-deg", type=float, help="a fixed heading to steer (default: APB/HSC, else hold)")
     s.add_argument("--watchdog-s", type=float, default=1.0, help="stale heading → midships after this [s] (default 1)")

@@ -13,7 +13,7 @@ from ..errors import ConfigError
 from .common import _name, _nonneg_int, _path
 from .simulate import SEA_FLAGS
 
-__all__ = ["cmd_sil", "register", "ship_flags", "spec_of", "speed_value"]
+__all__ = ["cmd_sil", "nmea_flag", "open_endpoints", "register", "ship_flags", "spec_of", "speed_value"]
 
 
 def ship_flags(s: argparse.ArgumentParser, sea: bool) -> None:
@@ -41,6 +41,30 @@ def ship_flags(s: argparse.ArgumentParser, sea: bool) -> None:
     s.add_argument("--max-angle-deg", type=float, help="override the rudder's angle limit [deg]")
     s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
     s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")
+
+
+def nmea_flag(s: argparse.ArgumentParser, default: str) -> None:
+    """``--nmea URL`` (repeatable), the endpoints of :func:`adpilot.wire.bus.parse_endpoint`."""
+    s.add_argument(
+        "--nmea",
+        action="append",
+        metavar="URL",
+        help=f"endpoint, repeatable ({default}): tcp-listen://HOST:PORT, tcp://HOST:PORT, udp-listen://, udp://, "
+        "serial:///dev/X?baud=4800",
+    )
+
+
+def open_endpoints(bus, endpoints, who: str) -> None:
+    """Open every endpoint on ``bus`` (a one-line ``--nmea`` error if one cannot be); print each listener's address."""
+    for ep in endpoints:
+        try:
+            where = bus.open(ep)
+        except OSError as exc:
+            raise ConfigError("--nmea", str(ep), f"cannot open it: {exc.strerror or exc}") from None
+        if "listen" in ep.scheme:  # (port 0 picks a free port: this line says which)
+            print(f"{who}: listening on {ep.scheme}://{where[0]}:{where[1]}", flush=True)
+        else:
+            print(f"{who}: {'writing to' if ep.scheme == 'udp' else 'connecting to'} {ep}", flush=True)
 
 
 def spec_of(args: argparse.Namespace):
@@ -128,13 +152,7 @@ def cmd_sil(args: argparse.Namespace) -> int:
     bus = Bus()
     stop = _Stop()
     try:
-        for ep in endpoints:
-            try:
-                where = bus.open(ep)
-            except OSError as exc:
-                raise ConfigError("--nmea", str(ep), f"cannot open it: {exc.strerror or exc}") from None
-            shown = f"{ep.scheme}://{where[0]}:{where[1]}" if ep.scheme != "serial" else str(ep)
-            print(f"sil: {'listening on' if 'listen' in ep.scheme else 'writing to'} {shown}", flush=True)
+        open_endpoints(bus, endpoints, "sil")
         how = "lockstep" if args.lockstep else ("as fast as it can" if math.isinf(speed) else f"{speed:g}× real time")
         print(
             f"sil: {getattr(args, 'particulars', None) or 'paper'}, rudder from {cfg.rudder_source}, "
@@ -180,12 +198,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``sil`` sub-command to ``sub``."""
     s = sub.add_parser("sil", help="serve the simulated ship as NMEA 0183 instruments (software in the loop)")
     ship_flags(s, sea=True)
-    s.add_argument(
-        "--nmea",
-        action="append",
-        metavar="URL",
-        help="endpoint, repeatable (default tcp-listen://127.0.0.1:10110): tcp-listen://, tcp://, udp://, serial://",
-    )
+    nmea_flag(s, "default tcp-listen://127.0.0.1:10110")
     s.add_argument(
         "--rudder-from", default="internal", metavar="internal|external", help="who steers (default internal)"
     )
