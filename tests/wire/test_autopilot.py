@@ -183,6 +183,20 @@ def test_a_non_finite_command_goes_to_midships():
     assert "non-finite" in log[-1]["failure"] and ap.counters["controller-failures"] == 1
 
 
+def test_a_controller_that_raises_gets_midships_and_an_alarm_and_the_autopilot_goes_on():
+    ap, ctrl, log, alarms = make(heading_rad=0.0)
+
+    def boom(obs):
+        raise FloatingPointError("overflow in the critic")
+
+    ctrl.act = boom
+    ap.engage(0.0)
+    assert orders(ap.on_line(nmea.hdt("HE", R(1)), 0.0)) == [0.0]
+    assert orders(ap.on_line(nmea.hdt("HE", R(1)), 0.2)) == [0.0]
+    assert "FloatingPointError" in log[-1]["failure"] and ap.counters["controller-exceptions"] == 2
+    assert len(alarms) == 1 and "overflow" in alarms[0]
+
+
 def test_operator_commands():
     ap, _, _, _ = make()
     assert operator_command(ap, "engage", 0.0) == "engaged" and ap.engaged

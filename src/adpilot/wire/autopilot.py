@@ -294,10 +294,16 @@ class Autopilot:
         tgt = self.target  # type: ignore[assignment]
         obs = Observation(now, h, r, 0.0, tgt, 0.0, wrap_angle(tgt - h), -r)
         ctrl = self.controller
-        if self.prev_obs is not None:
-            ctrl.learn(self.prev_obs, applied, utility_eq28(obs.error, obs.error_rate), obs)
-        cmd = ctrl.act(obs)
-        failure = ctrl.take_failure()
+        try:
+            if self.prev_obs is not None:
+                ctrl.learn(self.prev_obs, applied, utility_eq28(obs.error, obs.error_rate), obs)
+            cmd = float(ctrl.act(obs))
+            failure = ctrl.take_failure()
+        except Exception as exc:  # a controller that cannot act: midships, recorded, the autopilot goes on
+            cmd, failure = 0.0, f"controller raised {type(exc).__name__}: {str(exc)[:120]}: rudder to midships"
+            if self.counters["controller-exceptions"] == 0:
+                self._alarm(f"ALARM: {failure}")
+            self.counters["controller-exceptions"] += 1
         if not math.isfinite(cmd):
             failure, cmd = "non-finite rudder command: rudder to midships", 0.0
         if failure is not None:

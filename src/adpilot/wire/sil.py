@@ -123,6 +123,11 @@ class SilConfig:
             raise ConfigError("--rudder-from", self.rudder_source, "must be internal or external")
 
 
+def _nearest(psi: float, h: float) -> float:
+    """The heading ``h`` [rad] on the unwrapped axis nearest ``psi``: ``h`` itself if it already is (no rounding)."""
+    return h if abs(h - psi) <= math.pi else leg_target(psi, h)
+
+
 class SilShip:
     """One simulated ship on the wire (module docstring).
 
@@ -172,7 +177,7 @@ class SilShip:
         self.m_pos = max(1, round(config.position_period_s / self.dt))
         self.m_ctrl = max(1, round(self.period / self.dt))
         self.order = 0.0  # the rudder order [rad, project sign] held now
-        t0 = initial_heading_rad if target_rad is None else leg_target(initial_heading_rad, target_rad)
+        t0 = initial_heading_rad if target_rad is None else _nearest(initial_heading_rad, target_rad)
         self.targets: list[tuple[int, float]] = [(0, t0)]
         self.counters: Counter = Counter()
         self.events: list[str] = []
@@ -332,10 +337,13 @@ class SilShip:
         ref = self.target
         obs = Observation(k * self.dt, psi, r, ep.v[k], ref, 0.0, wrap_angle(ref - psi), -r)
         c = self.controller
-        if self.prev_obs is not None:
-            c.learn(self.prev_obs, ep.applied, utility_eq28(obs.error, obs.error_rate), obs)
-        cmd = c.act(obs)
-        failure = c.take_failure()
+        try:
+            if self.prev_obs is not None:
+                c.learn(self.prev_obs, ep.applied, utility_eq28(obs.error, obs.error_rate), obs)
+            cmd = float(c.act(obs))
+            failure = c.take_failure()
+        except Exception as exc:  # recorded as a controller failure; the ship goes on with midships
+            cmd, failure = 0.0, f"controller raised {type(exc).__name__}: {str(exc)[:120]}: rudder to midships"
         if not math.isfinite(cmd):
             failure, cmd = "non-finite rudder command: rudder to midships", 0.0
         if failure is not None:
@@ -365,7 +373,7 @@ class SilShip:
                 return "other"
             h = msg.heading_rad if msg.true else msg.heading_rad + self.cfg.variation_rad
             psi = self.ep.psi[self.ep.k]
-            new = leg_target(psi, h)
+            new = _nearest(psi, h)
             if abs(wrap_angle(new - self.target)) > 1e-9:
                 k = self.ep.k
                 if self.targets[-1][0] == k:
