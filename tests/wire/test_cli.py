@@ -1,6 +1,7 @@
 """``adpilot sil`` and ``adpilot autopilot`` on bad input: one line naming the flag, exit 2, no traceback;
 and a run stopped by a signal keeps what it computed."""
 
+import itertools
 import json
 import signal
 import time
@@ -65,3 +66,17 @@ def test_sigterm_ends_the_sil_and_writes_what_it_ran(tmp_path):
     assert 2.0 < meta["ship_s"] < 60.0
     trace = (tmp_path / "trace.csv").read_text().splitlines()
     assert len(trace) == round(meta["ship_s"] / 0.01) + 2  # header + every step from t = 0
+
+
+def test_a_killed_sil_keeps_its_trace_so_far(tmp_path):
+    p = start(["sil", "--nmea", "tcp-listen://127.0.0.1:0", "--speed", "5", "--out", str(tmp_path), "--quiet"])
+    wait_port(p)
+    time.sleep(3.0)
+    p.send_signal(signal.SIGKILL)
+    p.wait(30)
+    rows = (tmp_path / "trace.partial.csv").read_text().splitlines()
+    assert rows[0].startswith("t_s,heading_deg,reference_deg")
+    t = [float(r.split(",")[0]) for r in rows[1:]]
+    assert t[0] == 0.0 and t[-1] > 5.0  # at 5× real time, more than 1 s of wall clock's worth
+    assert all(b - a == pytest.approx(0.01) for a, b in itertools.pairwise(t))  # every step, none twice
+    assert not (tmp_path / "trace.csv").exists()

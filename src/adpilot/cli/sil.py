@@ -92,6 +92,30 @@ def speed_value(text: str) -> float:
     return v
 
 
+class _PartialTrace:
+    """The trace so far, appended to ``trace.partial.csv`` as the run goes (a killed sil keeps it)."""
+
+    def __init__(self, path: Path, ship) -> None:
+        from ..report.runs import TRACE_COLUMNS
+
+        self.path, self.ship, self.k = path, ship, 0
+        path.write_text(",".join(TRACE_COLUMNS) + "\n")
+
+    def __call__(self) -> None:
+        k1 = self.ship.k
+        if k1 <= self.k:
+            return
+        rows = self.ship.trace_rows(self.k, k1)
+        with self.path.open("a") as f:
+            f.write("".join(",".join(repr(float(x)) for x in r) + "\n" for r in rows))
+            f.flush()
+        self.k = k1
+
+    def done(self) -> None:
+        """The complete trace.csv is written: the partial one goes."""
+        self.path.unlink(missing_ok=True)
+
+
 class _Stop:
     """SIGINT/SIGTERM set a flag: the loop ends at its next turn and the results are written."""
 
@@ -147,8 +171,10 @@ def cmd_sil(args: argparse.Namespace) -> int:
     if cfg.latency_s > 0.0 and math.isinf(speed):
         raise ConfigError("--latency-s", cfg.latency_s, "needs a finite --speed (as fast as it can has no wall clock)")
     ship = SilShip(spec, cfg, args.duration, math.radians(args.initial_heading_deg), target)
+    partial = None
     if args.out is not None:
         Path(args.out).mkdir(parents=True, exist_ok=True)
+        partial = _PartialTrace(Path(args.out) / "trace.partial.csv", ship)
     bus = Bus()
     stop = _Stop()
     try:
@@ -167,6 +193,7 @@ def cmd_sil(args: argparse.Namespace) -> int:
                 lockstep=args.lockstep,
                 lockstep_timeout_s=args.lockstep_timeout_s,
                 stop=stop,
+                checkpoint=partial,
                 wait_clients=args.wait_clients
                 if args.wait_clients is not None
                 else int(cfg.rudder_source == "external"),
@@ -188,6 +215,8 @@ def cmd_sil(args: argparse.Namespace) -> int:
         mode = "paper" if spec.rudder.unlimited else "realistic"
         write_run(res, args.out, mode=mode, settling_band=args.settling_band)
         write_json(Path(args.out) / "sil.json", {"format_version": 1, **loop})
+        if partial is not None:
+            partial.done()
         for ev in res.events:
             print(f"event: {ev}", flush=True)
         print(f"sil: wrote {Path(args.out) / 'metrics.json'}, trace.csv, config.toml, figure.png, sil.json", flush=True)

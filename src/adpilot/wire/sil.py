@@ -385,6 +385,20 @@ class SilShip:
         return "other"
 
     # -- the record ------------------------------------------------------------------------------------------
+    def trace_rows(self, k0: int, k1: int) -> list[tuple[float, ...]]:
+        """Rows ``k0 .. k1 − 1`` of the trace (the columns of ``trace.csv``: degrees at this edge)."""
+        ep, d = self.ep, math.degrees
+        out = []
+        ti = 0
+        for k in range(k0, k1):
+            while ti + 1 < len(self.targets) and self.targets[ti + 1][0] <= k:
+                ti += 1
+            out.append(
+                (k * self.dt, d(ep.psi[k]), d(self.targets[ti][1]), d(ep.cmd[k]), d(ep.applied_rudder[k]),
+                 d(ep.r[k]), ep.v[k])
+            )  # fmt: skip
+        return out
+
     def result(self, extra_config: dict[str, Any] | None = None):
         """The run so far as a :class:`~adpilot.sim.result.SimResult` (engine ``sil``; legs from the targets)."""
         ep = self.ep
@@ -425,10 +439,14 @@ def run_sil(
     status: Callable[[str], None] | None = None,
     status_every_s: float = 10.0,
     wait_clients: int = 0,
+    checkpoint: Callable[[], None] | None = None,
+    checkpoint_every_s: float = 1.0,
 ) -> dict[str, Any]:
     """Run ``ship`` on ``bus`` until its end or ``stop()``; returns the loop's own measurements.
 
     ``wait_clients``: ship time starts once this many clients are connected (an external autopilot).
+    ``checkpoint()`` is called every ``checkpoint_every_s`` wall seconds (the CLI appends the trace so far
+    to ``trace.partial.csv``, so that a killed sil loses at most that much).
 
     Returns
     -------
@@ -468,6 +486,7 @@ def run_sil(
         handle(bus.poll(0.1))  # a target sent before the start counts from t = 0
     wall0 = time.monotonic()
     next_status = wall0 + status_every_s
+    next_checkpoint = wall0 + checkpoint_every_s
 
     def flush_pending(now: float) -> None:
         while pending and pending[0][0] <= now:
@@ -501,6 +520,9 @@ def run_sil(
                 got = handle(bus.poll(min(t_end - now, 0.05)))
         bus.flush()
         now = time.monotonic()
+        if checkpoint is not None and now >= next_checkpoint:
+            next_checkpoint = now + checkpoint_every_s
+            checkpoint()
         if status is not None and now >= next_status:
             next_status = now + status_every_s
             psi, _ = ship.compass()
