@@ -92,3 +92,19 @@ def test_a_controller_that_raises_is_recorded_and_the_ship_goes_on():
     assert ship.done and res.t[-1] == pytest.approx(5.0)
     assert res.events[0].startswith("controller-failure at t = 0.000 s: controller raised ZeroDivisionError")
     assert np.all(res.rudder_cmd == 0.0)
+
+
+def test_a_ship_that_turns_round_and_round_keeps_its_record():
+    ship = SilShip(spec(), SilConfig(rudder_source="external"), duration_s=200.0)
+    heading = [0.0]
+
+    def plotter(sh):  # a new course 120° further round every 20 s: 1200° in all
+        if sh.k % round(20.0 / sh.dt) == 0 and sh.k:
+            heading[0] += 120.0
+            sh.on_message(nmea.parse(nmea.apb("GP", R(heading[0] % 360.0))))
+        sh.order = -R(35.0)  # hard over: the ship turns to starboard all the time
+
+    drive(ship, plotter)
+    res = ship.result()
+    assert len(res.legs) == 10 and res.t[-1] == pytest.approx(200.0)
+    assert any("mod 360" in e for e in res.events)

@@ -195,7 +195,6 @@ class SilShip:
         self.stopped = False
         self._n_fail, self._fail = 0, ""
         self.orders_received = 0
-        self._order_seen = False
 
     # -- time -------------------------------------------------------------------------------------------
     @property
@@ -308,7 +307,7 @@ class SilShip:
                     out.append(nmea.rsa(tk, nmea.to_wire_rudder(self.ep.applied, self.rudder_sign)))
         if k % self.m_pos == 0:
             lat, lon, sog, cog = self.position()
-            psi = self.ep.psi[k]
+            psi, _ = self.compass()
             for s in cfg.sentences:
                 if s == "RMC":
                     out.append(nmea.rmc(tk, 43200.0 + self.t, lat, lon, sog, cog, cfg.variation_rad))
@@ -365,7 +364,6 @@ class SilShip:
                 return "other"
             self.order = nmea.from_wire_rudder(msg.order_rad, self.rudder_sign)
             self.orders_received += 1
-            self._order_seen = True
             return "order"
         if isinstance(msg, nmea.HeadingToSteer):
             if not msg.valid:
@@ -413,7 +411,13 @@ class SilShip:
             ref[k:end] = h
             if k < n_run:
                 setpoints.append((k * self.dt, float(h)))
-        scenario = Scenario("sil", tuple(setpoints), n_run * self.dt, float(ep.scenario.initial_heading_rad))
+        events = list(self.events)
+        try:
+            scenario = Scenario("sil", tuple(setpoints), n_run * self.dt, float(ep.scenario.initial_heading_rad))
+        except ConfigError:  # turned beyond a scenario's ±360°: the record keeps the targets mod 360°
+            wrapped = tuple((t, wrap_angle(h)) for t, h in setpoints)
+            scenario = Scenario("sil", wrapped, n_run * self.dt, float(ep.scenario.initial_heading_rad))
+            events.append("targets beyond ±360° of the start are recorded mod 360° (their legs' metrics are not)")
         cfg = self.spec.to_dict()
         cfg["scenario"] = scenario.to_dict()
         if self.cfg.rudder_source == "external":
@@ -422,7 +426,6 @@ class SilShip:
         diag = {}
         if ep.wave_yaw is not None:
             diag["wave_yaw"] = np.asarray(ep.wave_yaw[: n_run + 1])
-        events = list(self.events)
         if self._n_fail:
             events.insert(0, f"{self._fail} (in {self._n_fail} control periods)")
         return build_result(X, ref, cmd, app, self.dt, scenario, self.spec.seed, cfg, diag, events, "sil")
