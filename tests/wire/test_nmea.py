@@ -70,12 +70,17 @@ def test_every_written_sentence_is_valid_nmea_and_reads_back(kind):
     s = writers()[kind]
     assert len(s) + 2 <= nmea.MAX_SENTENCE_CHARS
     assert s.startswith("$") and s[-3] == "*"
-    if kind != "ROR":  # pynmea2 knows every type but ROR
-        msg = pynmea2.parse(s, check=True)
-        assert msg.sentence_type == kind
-    else:
-        assert pynmea2.NMEASentence.checksum(s[1:-3]) == int(s[-2:], 16)
+    msg = pynmea2.parse(s, check=True)  # (ROR: the type adpilot.wire.nmea adds to pynmea2)
+    assert msg.sentence_type == kind
     nmea.parse(s)  # and ours
+
+
+def test_ror_is_read_by_pynmea2_with_its_checksum_checked():
+    s = nmea.ror("AP", math.radians(-7.5))
+    m = pynmea2.parse(s, check=True)
+    assert float(m.ror_starboard) == -7.5 and m.ror_starboard_status == "A" and m.ror_source == "B"
+    with pytest.raises(pynmea2.ChecksumError):
+        pynmea2.parse(s[:-2] + "00", check=True)
 
 
 def test_values_survive_the_round_trip_within_their_resolution():

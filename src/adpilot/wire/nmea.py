@@ -1,7 +1,8 @@
 """NMEA 0183 sentences in and out: framing, checksums, and the sentences a heading autopilot uses.
 
 Reading goes through pynmea2 (framing, checksum, talker and field names); ROR (rudder order), which
-pynmea2 does not know, is read here. Writing is done here: a sentence is ``$`` + talker + type +
+pynmea2 does not know, is added to pynmea2's sentence types here (as its documentation shows for new
+sentences) and its fields are read here. Writing is done here: a sentence is ``$`` + talker + type +
 ``,`` + fields + ``*`` + two upper-case hex digits of the XOR of every character between ``$`` and
 ``*``, at most 82 characters with CR LF (IEC 61162-1 / NMEA 0183 v4).
 
@@ -90,6 +91,20 @@ class SentenceError(ValueError):
     def __init__(self, reason: str, detail: str) -> None:
         self.reason = reason
         super().__init__(f"{reason}: {detail}")
+
+
+if "ROR" not in pynmea2.TalkerSentence.sentence_types:  # pynmea2 has no ROR: defining it registers it there
+
+    class ROR(pynmea2.TalkerSentence):
+        """Rudder order (IEC 61162-1): starboard (or single) order, status, port order, status, source."""
+
+        fields = (
+            ("Starboard (or single) rudder order", "ror_starboard"),
+            ("Starboard status", "ror_starboard_status"),
+            ("Port rudder order", "ror_port"),
+            ("Port status", "ror_port_status"),
+            ("Command source location", "ror_source"),
+        )
 
 
 # -- messages (SI, radians) -------------------------------------------------------------------------
@@ -517,7 +532,7 @@ def parse(line: str | bytes, talkers: frozenset[str] | None = None) -> Message:
     m = _FRAME.match(line)
     if m is None:
         raise SentenceError("not-nmea", f"not $TTSSS,...*hh: {line[:20]!r}")
-    talker, kind, fields, cs = m.groups()
+    talker, kind, _fields, cs = m.groups()
     body = line[1 : line.rindex("*")]
     if checksum(body) != cs.upper():
         raise SentenceError("bad-checksum", f"checksum {cs} but the sentence sums to {checksum(body)}")
@@ -525,14 +540,14 @@ def parse(line: str | bytes, talkers: frozenset[str] | None = None) -> Message:
         raise SentenceError("talker", f"talker {talker!r} is not one of {sorted(talkers)}")
     if kind not in READ_TYPES:
         raise SentenceError("unsupported", f"{kind} is not read")
-    if kind == "ROR":
-        return _ror(talker, fields.split(","))
     try:
         msg = pynmea2.parse(line, check=True)
     except pynmea2.ChecksumError as exc:  # pragma: no cover - checked above
         raise SentenceError("bad-checksum", str(exc)) from None
     except (pynmea2.ParseError, ValueError, TypeError, AttributeError) as exc:
         raise SentenceError("bad-field", f"{kind}: {str(exc)[:60]}") from None
+    if kind == "ROR":
+        return _ror(talker, list(msg.data))
     d = list(msg.data) + [""] * 16
     if kind == "HDT":
         return Heading(talker, _angle(kind, "heading", d[0]), True)
