@@ -4,6 +4,7 @@ seeing what the simulator would show it."""
 
 import math
 
+import numpy as np
 import pytest
 
 from adpilot.control.base import Observation, wrap_angle
@@ -197,6 +198,34 @@ def test_a_controller_that_raises_gets_midships_and_an_alarm_and_the_autopilot_g
     assert len(alarms) == 1 and "overflow" in alarms[0]
 
 
+@pytest.mark.parametrize("ratio", [1.0, 2.5, 0.4])
+def test_the_wave_notch_passes_the_heading_as_its_frequency_response_says(ratio):
+    from scipy.signal import freqz
+
+    from adpilot.control.heading_filter import NOTCH_ZETA, notch_coefficients
+
+    period, wave_t = 0.1, 8.0
+    ap, ctrl, _, _ = make(period=period, clock="heading", heading_rad=R(10), wave_period_s=wave_t)
+    ap.engage(0.0)
+    w = ratio * 2 * math.pi / wave_t  # the wave yaw's frequency
+    n = 3000
+    for k in range(n):
+        ap.on_line(nmea.hdt("HE", R(10.0 + 3.0 * math.sin(w * k * period)), 4), 0.0)
+    seen = np.degrees([o.heading for o in ctrl.seen[n // 2 :]]) - 10.0
+    b0, b1, b2, a1, a2 = notch_coefficients(2 * math.pi / wave_t, NOTCH_ZETA, period)
+    _, h = freqz([b0, b1, b2], [1.0, a1, a2], worN=[w * period])
+    amplitude = 0.5 * (seen.max() - seen.min())
+    assert amplitude == pytest.approx(3.0 * abs(h[0]), abs=0.01)  # (0.0001° sentences)
+    if ratio == 1.0:
+        assert amplitude < 0.02  # at the encounter frequency the wave yaw is gone
+
+
+def test_a_notch_above_nyquist_is_refused():
+    with pytest.raises(ConfigError) as e:
+        make(period=0.5, wave_period_s=1.0)
+    assert e.value.field == "--wave-period-s" and "Nyquist" in str(e.value)
+
+
 def test_operator_commands():
     ap, _, _, _ = make()
     assert operator_command(ap, "engage", 0.0) == "engaged" and ap.engaged
@@ -235,6 +264,7 @@ def test_a_real_controller_sees_on_the_wire_what_it_sees_in_the_simulator():
         ({"time_factor": 0.0}, "--time-factor"),
         ({"heading_rad": math.inf}, "--heading-deg"),
         ({"clock": "sun"}, "--clock"),
+        ({"wave_period_s": -1.0}, "--wave-period-s"),
     ],
 )
 def test_bad_settings_name_their_flag(kw, field):

@@ -82,6 +82,7 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
         talkers=_talkers(args.accept_talkers),
         engage=False,
         clock=args.clock,
+        wave_period_s=args.wave_period_s,
     )
     _, rng_ctrl, _ = spawn_generators(spec.seed, 3)
     controller = spec.build_controller()
@@ -151,6 +152,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--watchdog-s", type=float, default=1.0, help="stale heading → midships after this [s] (default 1)")
     s.add_argument("--rudder-limit-deg", type=float, help="limit of the orders [deg] (default: the rudder's)")
     s.add_argument("--variation-deg", type=float, help="magnetic variation, east + [deg] (default: from HDG/RMC)")
+    s.add_argument(
+        "--wave-period-s",
+        type=float,
+        help="the waves' encounter period [s]: a notch there on heading and rate (default: no filter)",
+    )
     s.add_argument("--talker", default="AP", help="talker ID of the rudder orders (default AP)")
     s.add_argument("--accept-talkers", metavar="LIST", help="accept only these talkers, e.g. HE,II,GP")
     s.add_argument("--time-factor", type=float, default=1.0, help="clock N× the wall's, for `adpilot sil --speed N`")

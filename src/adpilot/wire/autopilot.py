@@ -20,6 +20,8 @@ What it does, and when:
   (repeated every control period while it lasts) and one ``ALARM`` line; never an order computed
   from an old heading. The controller resumes on the next heading without learning across the gap.
 - **Disengaged** (standby, manual steering): nothing is sent.
+- **Wave filter** (``wave_period_s``): a notch at the waves' encounter period on the heading and rate,
+  the simulator's ``notch`` filter, so the rudder does not chase the first-order wave yaw.
 - **Log**: one JSON object per decision (order, watchdog, engage, disengage, target), flushed at once.
 
 Clock: ``time_factor`` runs the autopilot's clock N× faster than the wall's, for a simulator
@@ -39,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from ..control.base import Controller, Observation, utility_eq28, wrap_angle
+from ..control.heading_filter import NOTCH_ZETA, biquad_step, notch_coefficients
 from ..errors import ConfigError, check_in_range
 from . import nmea
 
@@ -74,6 +77,9 @@ class AutopilotConfig:
         Accept sentences only from these talkers (None: any).
     engage : bool
         Start engaged.
+    wave_period_s : float or None
+        The waves' encounter period [s]: a notch there (ζ = 0.5, Tustin prewarped, the simulator's
+        ``heading_filter = "notch"``) on the heading and rate the controller sees. None: no filter.
     clock : {"wall", "heading"}
         ``wall``: control instants by the wall clock (× ``time_factor``); ``heading``: every heading
         sentence is one control period (the instrument must write the heading at the controller's
@@ -90,6 +96,7 @@ class AutopilotConfig:
     talkers: frozenset[str] | None = None
     engage: bool = False
     clock: str = "wall"
+    wave_period_s: float | None = None
 
     def __post_init__(self) -> None:
         nmea.check_talker(self.talker, "--talker")
@@ -102,6 +109,8 @@ class AutopilotConfig:
             raise ConfigError("--heading-deg", self.heading_rad, "must be a finite heading in degrees")
         if self.variation_rad is not None:
             check_in_range("--variation-deg", math.degrees(self.variation_rad), -180.0, 180.0)
+        if self.wave_period_s is not None:
+            check_in_range("--wave-period-s", self.wave_period_s, 0.0, 600.0, lo_open=True)
 
 
 class Autopilot:
@@ -157,6 +166,19 @@ class Autopilot:
         self.beats = 0
         #: The mean interval between headings [autopilot-clock s] (an EMA).
         self.heading_interval = math.inf
+        #: The wave notch (coefficients, heading and rate states) and the unwrapped heading it filters.
+        self.notch: tuple | None = None
+        self._unwrapped: float | None = None
+        if config.wave_period_s is not None:
+            wn = 2.0 * math.pi / config.wave_period_s
+            if wn * self.period >= 0.9 * math.pi:
+                raise ConfigError(
+                    "--wave-period-s",
+                    config.wave_period_s,
+                    f"must be longer than {2.0 * self.period / 0.9:.3g} s: above the control period's Nyquist "
+                    "frequency a notch cannot be placed",
+                )
+            self.notch = (notch_coefficients(wn, NOTCH_ZETA, self.period), [0.0] * 4, [0.0] * 4)
         if config.engage:
             self.engage(time.monotonic())
 
@@ -268,6 +290,7 @@ class Autopilot:
             self.alarmed = False
             self._record(wall, "heading-restored")
             self.prev_obs = None
+            self._unwrapped = None
             self.next_due = -math.inf
         if not self.engaged:
             return out
@@ -292,6 +315,7 @@ class Autopilot:
         fresh_rudder = self.rudder is not None and wall - self.rudder_wall <= self.cfg.watchdog_s
         applied = self.rudder if fresh_rudder else self.last_order
         tgt = self.target  # type: ignore[assignment]
+        h, r = self._filtered(h, r)
         obs = Observation(now, h, r, 0.0, tgt, 0.0, wrap_angle(tgt - h), -r)
         ctrl = self.controller
         try:
@@ -331,6 +355,19 @@ class Autopilot:
             **({"limited": True} if limited != cmd else {}),
         )
         return out
+
+    def _filtered(self, h: float, r: float) -> tuple[float, float]:
+        """The heading and rate through the wave notch (unchanged without one), at a control instant."""
+        if self.notch is None:
+            return h, r
+        c, sh, sr = self.notch
+        if self._unwrapped is None:  # start (or restart after a gap) at rest on this heading
+            self._unwrapped = h
+            sh[:] = [h] * 4
+            sr[:] = [r] * 4
+        else:
+            self._unwrapped += wrap_angle(h - self._unwrapped)
+        return biquad_step(c, sh, self._unwrapped) % (2.0 * math.pi), biquad_step(c, sr, r)
 
     def tick(self, wall: float) -> list[str]:
         """The watchdog: engaged and no heading for ``watchdog_s`` → midships (every period) and an alarm."""
