@@ -11,8 +11,8 @@ import signal
 import sys
 
 from ..errors import ConfigError
-from .common import _path
-from .sil import _Stop, nmea_flag, open_endpoints, ship_flags, spec_of
+from .common import _path, _StopFlag
+from .sil import nmea_flag, open_endpoints, ship_flags, spec_of
 
 __all__ = ["cmd_autopilot", "register"]
 
@@ -102,7 +102,7 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
 
     ap = Autopilot(controller, cfg, log=log, alarm=alarm, rng=rng_ctrl)
     bus = Bus(reconnect_s=args.reconnect_s)
-    stop = _Stop()
+    stop = _StopFlag()
 
     def engage_signal(signum, _frame) -> None:
         import time

@@ -7,9 +7,11 @@ engine flags.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import re
+import signal
 
 from ..errors import ConfigError, check_in_range, short_repr
 
@@ -120,6 +122,36 @@ def _deg_limit(name: str, v: float, hi: float) -> float:
     if math.isinf(v) and v > 0:
         return math.inf
     return math.radians(check_in_range(name, v, 0.0, hi, lo_open=True))
+
+
+def _rudder_override_flags(s: argparse.ArgumentParser) -> None:
+    """``--max-angle-deg``, ``--max-rate-degps``, ``--servo-tau-s``: the overrides :func:`_rudder_flags` reads."""
+    s.add_argument("--max-angle-deg", type=float, help="override the rudder's angle limit [deg]")
+    s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
+    s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")
+
+
+class _StopFlag:
+    """SIGINT/SIGTERM set a flag (call it to read it): a long loop ends at its next turn and writes its results."""
+
+    def __init__(self) -> None:
+        self.flag = False
+        self.signal: int | None = None
+
+    def __call__(self) -> bool:
+        return self.flag
+
+    def handler(self, signum, _frame) -> None:
+        self.flag, self.signal = True, signum
+
+    @contextlib.contextmanager
+    def installed(self):
+        old = {s: signal.signal(s, self.handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield self
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
 
 
 def _rudder_flags(args: argparse.Namespace, base):

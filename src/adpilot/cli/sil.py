@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
-import signal
 import sys
 from pathlib import Path
 
 from ..errors import ConfigError
-from .common import _name, _nonneg_int, _path
+from .common import _name, _nonneg_int, _path, _rudder_override_flags, _StopFlag
 from .simulate import SEA_FLAGS
 
 __all__ = ["cmd_sil", "nmea_flag", "open_endpoints", "register", "ship_flags", "spec_of", "speed_value"]
@@ -38,9 +36,7 @@ def ship_flags(s: argparse.ArgumentParser, sea: bool) -> None:
         help="ship (default): dt and the controller's times in the ship's own time (docs/model.md)",
     )
     s.add_argument("--control-period", type=float, help="control period [s] (default: the preset's)")
-    s.add_argument("--max-angle-deg", type=float, help="override the rudder's angle limit [deg]")
-    s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
-    s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")
+    _rudder_override_flags(s)
 
 
 def nmea_flag(s: argparse.ArgumentParser, default: str) -> None:
@@ -116,29 +112,6 @@ class _PartialTrace:
         self.path.unlink(missing_ok=True)
 
 
-class _Stop:
-    """SIGINT/SIGTERM set a flag: the loop ends at its next turn and the results are written."""
-
-    def __init__(self) -> None:
-        self.flag = False
-        self.signal: int | None = None
-
-    def __call__(self) -> bool:
-        return self.flag
-
-    def handler(self, signum, _frame) -> None:
-        self.flag, self.signal = True, signum
-
-    @contextlib.contextmanager
-    def installed(self):
-        old = {s: signal.signal(s, self.handler) for s in (signal.SIGINT, signal.SIGTERM)}
-        try:
-            yield self
-        finally:
-            for s, h in old.items():
-                signal.signal(s, h)
-
-
 def cmd_sil(args: argparse.Namespace) -> int:
     """``adpilot sil``: serve the simulated ship until its duration ends or a signal stops it."""
     from ..io import write_json
@@ -176,7 +149,7 @@ def cmd_sil(args: argparse.Namespace) -> int:
         Path(args.out).mkdir(parents=True, exist_ok=True)
         partial = _PartialTrace(Path(args.out) / "trace.partial.csv", ship)
     bus = Bus()
-    stop = _Stop()
+    stop = _StopFlag()
     try:
         open_endpoints(bus, endpoints, "sil")
         how = "lockstep" if args.lockstep else ("as fast as it can" if math.isinf(speed) else f"{speed:g}× real time")

@@ -11,6 +11,7 @@ from .common import (
     _name,
     _nonneg_int,
     _path,
+    _rudder_override_flags,
     _spec_from_args,
 )
 
@@ -89,9 +90,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="ship: dt and the controller's times rescaled to the ship's own time (L/U)/20 s (docs/model.md)",
     )
     s.add_argument("--control-period", type=float, help="control period [s], a multiple of --dt (default: preset)")
-    s.add_argument("--max-angle-deg", type=float, help="override the rudder's angle limit [deg]")
-    s.add_argument("--max-rate-degps", type=float, help="override the rudder's rate limit [deg/s]")
-    s.add_argument("--servo-tau-s", type=float, help="first-order servo lag of the rudder [s]")
+    _rudder_override_flags(s)
     s.add_argument("--settling-band", type=float, default=0.02, help="settling band fraction (default 0.02)")
     _engine_flag(s)
     s.add_argument("--out", type=_path, required=True, metavar="DIR")

@@ -442,6 +442,9 @@ def run_autopilot(
             for c in commands():
                 operator_command(ap, c, now)
         bus.flush()
+        if status is not None and bus.log:
+            for note in bus.take_notes():
+                status(f"autopilot: {note}")
         if status is not None and now >= next_status:
             next_status = now + STATUS_EVERY_S
             status(status_line(ap, bus))

@@ -147,7 +147,9 @@ class Bus:
         self.udp_out: list[tuple[socket.socket, tuple[str, int]]] = []
         self.reconnect_s = reconnect_s
         self.counters = counters if counters is not None else Counter()
+        #: Link events not yet taken (:meth:`take_notes`).
         self.log: list[str] = []
+        self._failing: set[str] = set()
 
     # -- opening ---------------------------------------------------------------------------------------
     def open(self, ep: Endpoint) -> tuple[str, int]:
@@ -217,7 +219,7 @@ class Bus:
                 s.close()
                 self.clients[i] = (ep, None, now)
                 self.counters["connect-failed"] += 1
-                self._note(f"{ep}: cannot connect ({exc.strerror or exc})")
+                self._failed(str(ep), exc.strerror or str(exc))
                 continue
             link = Link(str(ep), "tcp-client", s.fileno(), sock=s, writable=False)
             self.links[s.fileno()] = link
@@ -226,8 +228,19 @@ class Bus:
 
     def _note(self, text: str) -> None:
         self.log.append(text)
-        if len(self.log) > 1000:
+        if len(self.log) > 1000:  # nobody is reading them: keep the newest
             del self.log[:500]
+
+    def _failed(self, name: str, why: str) -> None:
+        """A failed connect: noted once until the link connects again (the retries are only counted)."""
+        if name not in self._failing:
+            self._failing.add(name)
+            self._note(f"{name}: cannot connect ({why}); retrying every {self.reconnect_s:g} s")
+
+    def take_notes(self) -> list[str]:
+        """The link events since the last call (connected, closed and why, cannot connect), oldest first."""
+        out, self.log = self.log, []
+        return out
 
     # -- closing ---------------------------------------------------------------------------------------
     def drop(self, link: Link, why: str) -> None:
@@ -334,11 +347,12 @@ class Bus:
                     self.links.pop(link.fileno, None)
                     self.sel.unregister(link.fileno)
                     link.sock.close()  # type: ignore[union-attr]
-                    self._note(f"{link.name}: cannot connect ({os.strerror(err)})")
+                    self._failed(link.name, os.strerror(err))
                     continue
                 link.writable = True
                 self.sel.modify(link.sock, selectors.EVENT_READ, "link")  # type: ignore[arg-type]
                 self.counters["connected"] += 1
+                self._failing.discard(link.name)
                 self._note(f"{link.name}: connected")
                 if not mask & selectors.EVENT_READ:
                     continue

@@ -188,7 +188,7 @@ def closed_loop(
     legs = meta["legs"]
     if len(legs) < 2:
         raise RuntimeError(f"the APB did not reach the sil (legs: {legs})")
-    t_step = float(legs[1]["t_start_s"]) if "t_start_s" in legs[1] else float(sent_at)
+    t_step = float(legs[1]["t_start_s"])
     loop_settle = legs[1]["settling_time_s"]
     sim_settle = simulator_settling(ship, controller, t_step, heading_deg, duration_s)
     orders = [json.loads(x) for x in log.read_text().splitlines() if '"order"' in x]

@@ -467,9 +467,6 @@ def run_sil(
     late = 0
     counters = ship.counters
 
-    def wall_of(k: int) -> float:
-        return wall0 + k * ship.dt / speed if math.isfinite(speed) else -math.inf
-
     def handle(lines) -> int:
         orders = 0
         for link, line in lines:
@@ -489,6 +486,11 @@ def run_sil(
         handle(bus.poll(0.1))  # a target sent before the start counts from t = 0
     wall0 = time.monotonic()
     next_status = wall0 + status_every_s
+
+    def wall_of(k: int) -> float:
+        """The wall time at which step ``k`` is due (−inf as fast as it can)."""
+        return wall0 + k * ship.dt / speed if math.isfinite(speed) else -math.inf
+
     next_checkpoint = wall0 + checkpoint_every_s
 
     def flush_pending(now: float) -> None:
@@ -522,6 +524,9 @@ def run_sil(
                 flush_pending(now)
                 got = handle(bus.poll(min(t_end - now, 0.05)))
         bus.flush()
+        if status is not None and bus.log:
+            for note in bus.take_notes():
+                status(f"sil: {note}")
         now = time.monotonic()
         if checkpoint is not None and now >= next_checkpoint:
             next_checkpoint = now + checkpoint_every_s
