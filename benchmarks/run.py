@@ -28,6 +28,11 @@ Rows (targets from issue 8, reported, not asserted):
     engine; ``adpilot autopilot``'s latency from a heading sentence in to the rudder order out
     (measured by the client, over loopback TCP, so both crossings count), p99 against a bare echo
     over the same loopback (target p99 ≤ 5 ms), quiet and under a 10 kHz flood of junk sentences.
+11. (issue 19) training throughput in transitions (control periods) per second: the batched trainer
+    of the ``learned`` policy (32 policies × 64 random hulls stepped together) against the
+    reference-engine ADHDP trainer and against SB3 SAC on ``adpilot/HeadingControl-v1`` (if
+    installed), and the shipped policy's whole training (``adpilot train-policy`` with its
+    defaults; target ≤ 15 min; ``--fast``: 3 generations, extrapolated).
 """
 
 from __future__ import annotations
@@ -544,6 +549,60 @@ def bench_wire(n: int) -> None:
         proc.wait(30)
 
 
+def bench_training(fast: bool) -> None:
+    """(issue 19) Training throughput: the batched trainer against the reference-engine trainer and SB3 SAC."""
+    from adpilot.control.learned import START
+    from adpilot.experiments.policy_search import SearchConfig, train_policy
+    from adpilot.sim.batched import HullDistribution, rollout, sample_batch
+
+    batch = sample_batch(np.random.SeedSequence(7), 64, HullDistribution(), 2, 10.0)
+    params = np.tile(np.array(START), (32, 1))
+    t0 = time.perf_counter()
+    out = rollout(params, batch)
+    t_b = time.perf_counter() - t0
+    tps = out["transitions"] / t_b
+    # the reference-engine trainer (issue 10): ADHDP from random weights on the fleet curriculum,
+    # 2 legs × 150 s at 0.5 s = 600 transitions per episode
+    eps = 2 if fast else 4
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "adpilot", "train", "--controller", "adhdp-rl", "--rudder", "fast",
+                        "--curriculum", "--episodes", str(eps), "--dt", "0.05", "--out", f"{d}/rl.npz", "--quiet"],
+                       check=True, capture_output=True, text=True)  # fmt: skip
+        t_ref = time.perf_counter() - t0
+    ref_tps = eps * 600 / t_ref
+    row(f"training throughput: the batched trainer, 32 policies × 64 random hulls ({tps:,.0f} transitions/s)",
+        1 / tps, 1 / ref_tps, f"the reference-engine ADHDP trainer, {ref_tps:,.0f} transitions/s")  # fmt: skip
+    try:
+        import gymnasium as gym
+        from stable_baselines3 import SAC
+
+        import adpilot.envs  # noqa: F401 - registers the environments
+
+        env = gym.make("adpilot/HeadingControl-v1", random_ships=True)
+        model = SAC("MlpPolicy", env, gamma=0.98, train_freq=4, learning_starts=200, seed=0, verbose=0)
+        n = 1000 if fast else 3000
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=n)
+        sac_tps = n / (time.perf_counter() - t0)
+        row("  the same, against SB3 SAC (train_freq 4) on adpilot/HeadingControl-v1, random ships",
+            1 / tps, 1 / sac_tps, f"SB3 SAC, {sac_tps:,.0f} transitions/s")  # fmt: skip
+    except ImportError:
+        print("  (SB3 SAC not installed: pip install -e '.[sb3]' for its row)", file=sys.stderr)
+    gens = 3 if fast else SearchConfig().generations
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        train_policy(f"{d}/p.json", SearchConfig(generations=gens))
+        wall = time.perf_counter() - t0
+    if fast:
+        full = wall / gens * SearchConfig().generations
+        row(f"  the shipped policy's whole training, extrapolated from {gens} generations", full, 900.0, "15 min",
+            "≤ 15 min", full <= 900)  # fmt: skip
+    else:
+        row("  the shipped policy's whole training (`adpilot train-policy`, defaults)", wall, 900.0, "15 min",
+            "≤ 15 min", wall <= 900)  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast", action="store_true", help="smaller sizes (a smoke run of the benchmarks)")
@@ -554,6 +613,7 @@ def main() -> None:
     bench_mmg_episode()
     bench_sea()
     bench_wire(300 if a.fast else 2000)
+    bench_training(a.fast)
     bench_batch(100 if a.fast else 1000)
     bench_fresh_process()
     bench_memory(100 if a.fast else 1000)

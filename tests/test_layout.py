@@ -47,7 +47,7 @@ def test_no_top_level_module_is_a_layer_in_disguise():
 def test_each_command_has_its_module():
     from adpilot.cli import COMMANDS, build_parser
 
-    names = [m.__name__.rsplit(".", 1)[-1] for m in COMMANDS]
+    names = [m.__name__.rsplit(".", 1)[-1].replace("_", "-") for m in COMMANDS]  # train_policy: train-policy
     parser = build_parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
     assert sorted(sub.choices) == sorted(names)

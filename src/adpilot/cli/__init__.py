@@ -15,13 +15,43 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import ConfigError, RunAbortedError
-from . import adapt, autopilot, benchmark, bound, learning, reproduce, ship, sil, simulate, sweep, train, trials, tune
+from . import (
+    adapt,
+    autopilot,
+    benchmark,
+    bound,
+    learning,
+    reproduce,
+    ship,
+    sil,
+    simulate,
+    sweep,
+    train,
+    train_policy,
+    trials,
+    tune,
+)
 from .common import _Parser, _UsageError, short_text
 
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: The sub-commands, in the order ``adpilot --help`` lists them.
-COMMANDS = (ship, trials, simulate, reproduce, benchmark, sweep, train, learning, adapt, bound, tune, sil, autopilot)
+COMMANDS = (
+    ship,
+    trials,
+    simulate,
+    reproduce,
+    benchmark,
+    sweep,
+    train,
+    train_policy,
+    learning,
+    adapt,
+    bound,
+    tune,
+    sil,
+    autopilot,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -69,7 +69,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--controllers",
         metavar="A,B,...",
         help="comma-separated presets, preset files, saved controllers, sb3:MODEL.zip or callable:MODULE:FUNCTION "
-        "(default: pid-tuned,pid-cell,pid-nomoto,mpc,mpc-adaptive,parallel,adhdp)",
+        "(default: pid-tuned,pid-cell,pid-nomoto,mpc,mpc-adaptive,learned,parallel,adhdp)",
     )
     s.add_argument(
         "--ships",

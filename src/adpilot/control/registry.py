@@ -283,7 +283,32 @@ def _policy_hook(spec: str, ship: ShipModel, rudder: RudderLimits, period: float
     return None if table is None else controller_from_mapping(table, ship, rudder, period)
 
 
+def _build_learned(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    from ..config import config_from_mapping
+    from .learned import LearnedConfig, LearnedController
+
+    params = dict(params)
+    if isinstance(params.get("params"), list):
+        params["params"] = tuple(params["params"])
+    cfg = config_from_mapping(LearnedConfig, params, "controller")
+    p = ship.particulars
+    return LearnedController(cfg, ctx, p.length_m / p.speed_mps)
+
+
+def _learned_hook(spec: str, ship: ShipModel, rudder: RudderLimits, period: float | None) -> Controller | None:
+    """A policy file (``[frozen:]FILE.json`` of format ``adpilot-learned-policy``) as a controller."""
+    frozen = spec.startswith("frozen:")
+    path = spec[len("frozen:") :] if frozen else spec
+    if not path.endswith(".json"):
+        return None
+    from .learned import policy_table
+
+    return controller_from_mapping(policy_table(path, learning=not frozen), ship, rudder, period)
+
+
 register_family("adhdp", _build_adhdp)
+register_family("learned", _build_learned)
+register_spec_hook(_learned_hook)
 register_family("mpc", _build_mpc)
 register_family("pid-nomoto", _build_pid_nomoto)
 register_family("policy", _build_policy)
@@ -366,9 +391,23 @@ CONTROLLER_PRESETS.update(
 
 
 def _load_packaged_presets() -> None:
-    """Presets shipped as TOML files in ``adpilot/control/presets`` (e.g. ``pid-tuned``)."""
+    """Presets shipped as files in ``adpilot/control/presets``: TOML (e.g. ``pid-tuned``), the learned policy."""
     from importlib import resources
 
+    from .learned import CONTROL_PERIOD_S as LEARNED_PERIOD_S
+    from .learned import load_policy_file
+
+    pol = resources.files(__package__).joinpath("presets", "learned.json")
+    if pol.is_file():
+        with resources.as_file(pol) as path:
+            data = load_policy_file(path)
+        base = {"params": data["params"], "source": "adpilot/control/presets/learned.json"}
+        CONTROLLER_PRESETS["learned"] = ("learned", {"name": "learned", **base}, LEARNED_PERIOD_S)
+        CONTROLLER_PRESETS["learned-frozen"] = (
+            "learned",
+            {"name": "learned-frozen", "learning": False, **base},
+            LEARNED_PERIOD_S,
+        )
     for entry in resources.files(__package__).joinpath("presets").iterdir():
         if not entry.name.endswith(".toml"):
             continue

@@ -90,7 +90,7 @@ from .cells import (  # re-exported: the cells are defined in adpilot.experiment
 )
 
 #: The controllers of the default leaderboard. ``pid-cell`` is the per-cell tuned PID.
-DEFAULT_CONTROLLERS = ("pid-tuned", "pid-cell", "pid-nomoto", "mpc", "mpc-adaptive", "parallel", "adhdp")
+DEFAULT_CONTROLLERS = ("pid-tuned", "pid-cell", "pid-nomoto", "mpc", "mpc-adaptive", "learned", "parallel", "adhdp")
 
 
 def _progress(msg: str, quiet: bool) -> None:

@@ -15,7 +15,7 @@ from typing import Any
 from ..errors import ConfigError
 from ..plant.actuator import RUDDER_PRESETS, rudder_for_ship
 from ..plant.sea import SEA_PRESETS
-from ..plant.ship.fleet import FLEET, ORIGINAL_FLEET, size_class
+from ..plant.ship.fleet import FLEET, HELD_OUT, ORIGINAL_FLEET, size_class
 from ..plant.ship.nonlinear import NONLINEAR_HULLS, NonlinearHull, load_ship_file, nonlinear_hull
 from ..plant.ship.particulars import ShipParticulars
 from ..plant.ship.timescale import time_scale_factor
@@ -195,9 +195,15 @@ def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default
         if name in ORIGINAL_FLEET:
             return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given", d)
         return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
+    if name in HELD_OUT:  # issue 19's held-out hulls: in their own time, the rudder of their class
+        p = HELD_OUT[name]
+        return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
     if not (name.endswith(".toml") or Path(name).is_file()):
         raise ConfigError(
-            "--ships", name, f"unknown ship; allowed: {sorted(BENCH_FLEET)}, a particulars or nonlinear-hull .toml file"
+            "--ships",
+            name,
+            f"unknown ship; allowed: {sorted(BENCH_FLEET)}, the held-out {sorted(HELD_OUT)}, "
+            "a particulars or nonlinear-hull .toml file",
         )
     p = load_ship_file(name)
     dims = p.ship_particulars if isinstance(p, NonlinearHull) else p

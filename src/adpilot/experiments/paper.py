@@ -122,16 +122,22 @@ def default_cells(extra_controllers: tuple[str, ...] = ()) -> list[Cell]:
 
 
 def trained_controllers() -> tuple[tuple[str, str], ...]:
-    """(label, spec) of the packaged ADHDP trained from random weights, learning on and frozen.
+    """(label, spec) of the packaged trained controllers, learning on and frozen.
+
+    The ADHDP trained from random weights (issue 10) and the ``learned`` policy (issue 19).
 
     Empty if the package was built without it (docs/learning.md says how it is made).
     """
+    from ..control.registry import CONTROLLER_PRESETS
     from ..control.saved import packaged_controller_path
 
+    out: tuple[tuple[str, str], ...] = ()
     path = packaged_controller_path("adhdp-trained")
-    if path is None or not path.is_file():
-        return ()
-    return (("adhdp-trained", "adhdp-trained"), ("adhdp-trained-frozen", "frozen:adhdp-trained"))
+    if path is not None and path.is_file():
+        out = (("adhdp-trained", "adhdp-trained"), ("adhdp-trained-frozen", "frozen:adhdp-trained"))
+    if "learned" in CONTROLLER_PRESETS:  # issue 19: the policy trained on random hulls, and its frozen copy
+        out += (("learned", "learned"), ("learned-frozen", "learned-frozen"))
+    return out
 
 
 def extra_mode(spec: str) -> tuple[str, str]:

@@ -87,6 +87,10 @@ def _resolve_controller(value: Any) -> dict[str, Any]:
         return {"type": family, "control_period_s": period, **copy.deepcopy(params)}
     frozen = value.startswith("frozen:")
     name = value[len("frozen:") :] if frozen else value
+    if name.endswith(".json"):  # a learned policy file (issue 19)
+        from ..control.learned import policy_table
+
+        return policy_table(name, learning=not frozen)
     from ..control.saved import packaged_controller_path
 
     packaged = packaged_controller_path(name)

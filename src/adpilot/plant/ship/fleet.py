@@ -50,7 +50,7 @@ from dataclasses import replace
 from ...errors import ConfigError
 from .particulars import PAPER_SHIP, ShipParticulars
 
-__all__ = ["FLEET", "ORIGINAL_FLEET", "SCALE_FLEET", "fleet_ship", "size_class"]
+__all__ = ["FLEET", "HELD_OUT", "ORIGINAL_FLEET", "SCALE_FLEET", "fleet_ship", "size_class"]
 
 _P = PAPER_SHIP
 
@@ -118,6 +118,20 @@ SCALE_FLEET = ("usv-6", "patrol-40", "kvlcc2", "ulcv-400")
 #: The nine ships of the benchmark before issue 16 (the paper's hull and its variants): the learning
 #: curriculum, the Gymnasium env's random ships and the learning experiments draw from these.
 ORIGINAL_FLEET = tuple(name for name in FLEET if name not in SCALE_FLEET)
+
+
+#: **Held-out hulls** (issue 19): chosen before the ``learned`` policy was trained, never drawn by its
+#: training (which draws hulls from continuous ranges, :class:`adpilot.sim.batched.HullDistribution`)
+#: and not in the benchmark's default fleet; ``adpilot benchmark --ships`` takes their names, and they
+#: run in their own time with the rudder of their class. Our reasoning for each (typical of its type):
+#: a 12 m aluminium workboat, a 90 m coaster, a 150 m fast RoPax ferry, a 250 m Capesize-class bulk
+#: carrier (full and slow, directionally unstable under Clarke).
+HELD_OUT: dict[str, ShipParticulars] = {
+    "workboat-12": ShipParticulars(12.0, 3.4, 0.6, 0.45, 0.45 * 12.0 * 3.4 * 0.6, 4.0, 12.0 * 0.6 / 30.0),
+    "coaster-90": ShipParticulars(90.0, 14.0, 5.5, 0.72, 0.72 * 90.0 * 14.0 * 5.5, 6.2, 90.0 * 5.5 / 60.0),
+    "ferry-150": ShipParticulars(150.0, 26.0, 6.0, 0.55, 0.55 * 150.0 * 26.0 * 6.0, 11.0, 150.0 * 6.0 / 45.0),
+    "bulker-250": ShipParticulars(250.0, 43.0, 14.5, 0.84, 0.84 * 250.0 * 43.0 * 14.5, 7.2, 250.0 * 14.5 / 70.0),
+}
 
 
 def size_class(length_m: float) -> str:

@@ -1,0 +1,112 @@
+"""The policy search: it improves on its start, a killed run resumes bit for bit, bad options are one-line errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from adpilot.cli import main
+from adpilot.control.learned import PARAM_NAMES, START, load_policy_file
+from adpilot.errors import ConfigError
+from adpilot.experiments.policy_search import SearchConfig, train_policy, validation_batch
+from adpilot.sim.batched import HullDistribution, rollout
+
+SMALL = dict(population=6, elite=2, episodes=6, validation_episodes=6, eval_every=1, leg_ship_times=4.0)
+DIST = HullDistribution(length_m=(20.0, 200.0), step_deg=(10.0, 90.0))
+
+
+def _strip(state):
+    s = dict(state)
+    s.pop("wall_s")
+    s["history"] = [{k: v for k, v in h.items() if k != "wall_s"} for h in s["history"]]
+    return s
+
+
+def test_resume_is_bit_for_bit(tmp_path):
+    whole = train_policy(tmp_path / "a.json", SearchConfig(generations=3, **SMALL), DIST)
+    train_policy(tmp_path / "b.json", SearchConfig(generations=1, **SMALL), DIST)
+    resumed = train_policy(tmp_path / "b.json", SearchConfig(generations=3, **SMALL), DIST, resume=True)
+    assert _strip(whole) == _strip(resumed)
+    assert load_policy_file(tmp_path / "a.json")["params"] == load_policy_file(tmp_path / "b.json")["params"]
+
+
+def test_the_kept_policy_is_no_worse_than_the_start_on_validation(tmp_path):
+    cfg = SearchConfig(generations=3, **SMALL)
+    state = train_policy(tmp_path / "p.json", cfg, DIST)
+    val = validation_batch(cfg, DIST)
+    scores = rollout(np.array([START, state["best_params"]]), val)["score"]
+    assert scores[1] <= scores[0] + 1e-12
+    assert state["best_validation"] == pytest.approx(scores[1], abs=1e-12)
+
+
+def test_resume_refuses_other_options_and_damage(tmp_path):
+    train_policy(tmp_path / "p.json", SearchConfig(generations=1, **SMALL), DIST)
+    with pytest.raises(ConfigError, match="other options"):
+        train_policy(tmp_path / "p.json", SearchConfig(generations=2, **{**SMALL, "episodes": 7}), DIST, resume=True)
+    (tmp_path / "p.search.json").write_text("{broken")
+    with pytest.raises(ConfigError, match="cannot read the search state"):
+        train_policy(tmp_path / "p.json", SearchConfig(generations=2, **SMALL), DIST, resume=True)
+
+
+@pytest.mark.parametrize(
+    ("argv", "word"),
+    [
+        (["--generations", "0"], "--generations"),
+        (["--population", "x"], "--population"),
+        (["--elite", "50"], "--elite"),
+        (["--leg-ship-times", "0.5"], "--leg-ship-times"),
+        (["--length-range-m", "5"], "--length-range-m"),
+        (["--length-range-m", "50,10"], "low must be <= high"),
+        (["--step-range-deg", "1,400"], "must lie within"),
+        (["--distribution", "missing.toml"], "not found"),
+    ],
+)
+def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, argv, word):
+    rc = main(["train-policy", "--out", str(tmp_path / "p.json"), *argv])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2
+    assert word in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_cli_out_must_be_json_and_a_run_writes_the_policy(tmp_path, capsys):
+    assert main(["train-policy", "--out", str(tmp_path / "p.npz")]) == 2
+    assert ".json" in capsys.readouterr().err
+    out = tmp_path / "p.json"
+    argv = [
+        "train-policy",
+        "--out",
+        str(out),
+        "--generations",
+        "1",
+        "--population",
+        "3",
+        "--episodes",
+        "3",
+        "--validation-episodes",
+        "3",
+        "--leg-ship-times",
+        "3",
+        "--quiet",
+    ]
+    assert main(argv) == 0
+    data = json.loads(out.read_text())
+    assert data["format"] == "adpilot-learned-policy" and len(data["params"]) == len(PARAM_NAMES)
+    # the policy runs anywhere a controller name does
+    assert (
+        main(
+            [
+                "simulate",
+                "--controller",
+                str(out),
+                "--scenario",
+                "turn-90",
+                "--rudder",
+                "fast",
+                "--out",
+                str(tmp_path / "sim"),
+            ]
+        )
+        == 0
+    )
