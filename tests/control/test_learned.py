@@ -78,18 +78,9 @@ def test_effort_is_full_far_away_and_opposite_when_overrunning():
         1.0,
     )
     assert float(far) == 1.0
-    assert (
-        float(
-            policy_effort(
-                np.float64(-1.5), np.float64(0.0), np.float64(0.0), a, b, c, 20.0, 10.0, p, 1.0
-            )
-        )
-        == -1.0
-    )
+    assert float(policy_effort(np.float64(-1.5), np.float64(0.0), np.float64(0.0), a, b, c, 20.0, 10.0, p, 1.0)) == -1.0
     # close to the set-point, turning fast toward it: brake (full opposite effort)
-    near = policy_effort(
-        np.float64(0.02), np.float64(0.02), np.float64(1.0), a, b, c, 20.0, 10.0, p, 0.2
-    )
+    near = policy_effort(np.float64(0.02), np.float64(0.02), np.float64(1.0), a, b, c, 20.0, 10.0, p, 0.2)
     assert float(near) == -1.0
 
 
