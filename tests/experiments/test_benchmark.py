@@ -292,3 +292,19 @@ def test_on_a_nonlinear_hull_mpc_and_adaptive_mpc_are_given_the_linearisation():
         assert np.allclose(ctrl.A, lin.A) and np.allclose(ctrl.B, lin.B), name
         assert by[(name, "kvlcc2-mmg")].controller["model"] == "known"
     assert by[("mpc-adaptive", "paper")].controller["model"] == "nominal"  # unchanged on the linear hulls
+
+
+def test_held_out_hulls_run_in_their_own_time_with_their_class_rudder():
+    from adpilot.errors import ConfigError
+    from adpilot.experiments.cells import bench_ship
+    from adpilot.plant.ship.fleet import HELD_OUT
+
+    got = {n: (bench_ship(n).rudder, bench_ship(n).time_scale) for n in HELD_OUT}
+    assert got == {
+        "workboat-12": ("small-craft", "ship"),
+        "coaster-90": ("fast", "ship"),
+        "ferry-150": ("fast", "ship"),
+        "bulker-250": ("solas", "ship"),
+    }
+    with pytest.raises(ConfigError, match="held-out"):
+        bench_ship("no-such-hull")

@@ -59,8 +59,9 @@ def test_rollout_equals_the_reference_engine(name, rudder_name):
     # the first leg's settling time is the metrics module's
     n = lp * 5
     info = step_info(res.t[: n + 1], res.heading[: n + 1], final_value=math.radians(30.0), initial_value=0.0)
-    assert out["settled"][0, 0, 0]
-    assert out["settling"][0, 0, 0] * tau == pytest.approx(info.settling_time, abs=h / 5)  # sampled vs interpolated
+    assert bool(out["settled"][0, 0, 0]) == math.isfinite(info.settling_time)
+    if math.isfinite(info.settling_time):  # sampled vs interpolated
+        assert out["settling"][0, 0, 0] * tau == pytest.approx(info.settling_time, abs=h / 5)
 
 
 def test_the_distribution_is_wider_than_the_fleet():

@@ -398,9 +398,14 @@ def _load_packaged_presets() -> None:
     from .learned import load_policy_file
 
     pol = resources.files(__package__).joinpath("presets", "learned.json")
+    data = None
     if pol.is_file():
-        with resources.as_file(pol) as path:
-            data = load_policy_file(path)
+        try:
+            with resources.as_file(pol) as path:
+                data = load_policy_file(path)
+        except ConfigError:  # a damaged installation: every other controller still works, 'learned' is unknown
+            data = None
+    if data is not None:
         base = {"params": data["params"], "source": "adpilot/control/presets/learned.json"}
         CONTROLLER_PRESETS["learned"] = ("learned", {"name": "learned", **base}, LEARNED_PERIOD_S)
         CONTROLLER_PRESETS["learned-frozen"] = (
