@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 OUT    ?= results
 SEEDS  ?= 20
 
-.PHONY: reproduce reproduce-quick benchmark benchmark-quick learning test lint bench clean signalk
+.PHONY: reproduce reproduce-quick benchmark benchmark-quick learning train-policy test lint bench clean signalk
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -41,6 +41,10 @@ benchmark: $(VENV)/.nonlinear
 
 benchmark-quick: $(VENV)/.core
 	$(BIN)/adpilot benchmark --out $(OUT)-benchmark-quick --quick
+
+# the learned policy for any hull (docs/learned.md): the shipped one is this command's (seed 0, ≈ 2.5 min)
+train-policy: $(VENV)/.core
+	$(BIN)/adpilot train-policy --out $(OUT)-policy/learned.json
 
 # learning from random weights (docs/learning.md): curves of ADHDP and SAC over 5 training seeds, the
 # ablation, the adaptation scenarios (needs the sb3 extra for SAC)
@@ -81,4 +85,4 @@ bench: $(VENV)/.bench
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) results results-quick results-benchmark results-benchmark-quick results-learning .pytest_cache
+	rm -rf $(VENV) results results-quick results-benchmark results-benchmark-quick results-learning results-policy .pytest_cache

@@ -30,8 +30,8 @@ Rows (targets from issue 8, reported, not asserted):
     over the same loopback (target p99 ≤ 5 ms), quiet and under a 10 kHz flood of junk sentences.
 11. (issue 19) training throughput in transitions (control periods) per second: the batched trainer
     of the ``learned`` policy (32 policies × 64 random hulls stepped together) against the
-    reference-engine ADHDP trainer and against SB3 SAC on ``adpilot/HeadingControl-v1`` (if
-    installed), and the shipped policy's whole training (``adpilot train-policy`` with its
+    reference-engine ADHDP trainer and against SB3 SAC on ``adpilot/RandomHulls-v0`` (the same
+    task; if installed), and the shipped policy's whole training (``adpilot train-policy`` with its
     defaults; target ≤ 15 min; ``--fast``: 3 generations, extrapolated).
 """
 
@@ -574,18 +574,17 @@ def bench_training(fast: bool) -> None:
     row(f"training throughput: the batched trainer, 32 policies × 64 random hulls ({tps:,.0f} transitions/s)",
         1 / tps, 1 / ref_tps, f"the reference-engine ADHDP trainer, {ref_tps:,.0f} transitions/s")  # fmt: skip
     try:
-        import gymnasium as gym
         from stable_baselines3 import SAC
 
-        import adpilot.envs  # noqa: F401 - registers the environments
+        from adpilot.envs.random_hulls import RandomHullsEnv
 
-        env = gym.make("adpilot/HeadingControl-v1", random_ships=True)
-        model = SAC("MlpPolicy", env, gamma=0.98, train_freq=4, learning_starts=200, seed=0, verbose=0)
+        env = RandomHullsEnv()  # the same task: random hulls of the training distribution
+        model = SAC("MlpPolicy", env, gamma=0.99, train_freq=4, learning_starts=200, seed=0, verbose=0)
         n = 1000 if fast else 3000
         t0 = time.perf_counter()
         model.learn(total_timesteps=n)
         sac_tps = n / (time.perf_counter() - t0)
-        row("  the same, against SB3 SAC (train_freq 4) on adpilot/HeadingControl-v1, random ships",
+        row("  the same, against SB3 SAC (train_freq 4) on adpilot/RandomHulls-v0, the same hulls",
             1 / tps, 1 / sac_tps, f"SB3 SAC, {sac_tps:,.0f} transitions/s")  # fmt: skip
     except ImportError:
         print("  (SB3 SAC not installed: pip install -e '.[sb3]' for its row)", file=sys.stderr)

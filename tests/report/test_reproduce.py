@@ -174,7 +174,10 @@ def test_the_reproduction_numbers_did_not_change(quick):
     from adpilot.metrics import COURSE_KEEPING_NAMES
 
     now = {(r["mode"], r["scenario"], r["leg"], r["controller"], r["metric"]): r for r in read_table(quick)}
-    assert {k for k in now if k[4] not in COURSE_KEEPING_NAMES} == set(before)  # issue 18 added these metrics
+    # issue 18 added the course-keeping metrics, issue 19 the learned policy's two rows
+    added = {"learned", "learned-frozen"}
+    assert {k for k in now if k[4] not in COURSE_KEEPING_NAMES and k[3] not in added} == set(before)
+    assert {k[3] for k in now} >= added
     for k, r in before.items():
         for f in ("median", "p10", "p90", "n_valid", "n_seeds"):
             a, b = r[f], now[k][f]

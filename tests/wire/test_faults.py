@@ -254,7 +254,8 @@ def test_the_sil_survives_a_client_that_never_reads_and_a_flood(tmp_path):
     meta = json.loads((tmp_path / "sil" / "sil.json").read_text())
     # ship time kept pace with the wall clock (the loop never blocked on the lazy client)
     assert meta["ship_s"] == pytest.approx(200.0) and meta["real_time_factor"] == pytest.approx(25.0, rel=0.1)
-    assert meta["bus"].get("dropped-out", 0) > 0 and meta["bus"].get("stalled", 0) == 1, meta["bus"]
+    # the lazy client is stalled; the junk one never reads either, and on a loaded machine it stalls too
+    assert meta["bus"].get("dropped-out", 0) > 0 and meta["bus"].get("stalled", 0) in (1, 2), meta["bus"]
     assert meta["ship"]["bad-checksum"] > 1000 and meta["bus"]["too-long"] >= 1
     # the good client read to the end
     hdt = [ln for _, ln in good.lines if b"HDT" in ln]
