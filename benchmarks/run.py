@@ -571,8 +571,9 @@ def bench_training(fast: bool) -> None:
                        check=True, capture_output=True, text=True)  # fmt: skip
         t_ref = time.perf_counter() - t0
     ref_tps = eps * 600 / t_ref
-    row(f"training throughput: the batched trainer, 32 policies × 64 random hulls ({tps:,.0f} transitions/s)",
-        1 / tps, 1 / ref_tps, f"the reference-engine ADHDP trainer, {ref_tps:,.0f} transitions/s")  # fmt: skip
+    # the rows' times are per million transitions (control periods)
+    row(f"training, per 10⁶ transitions: the batched trainer, 32 policies × 64 random hulls ({tps:,.0f}/s)",
+        1e6 / tps, 1e6 / ref_tps, f"the reference-engine ADHDP trainer, {ref_tps:,.0f}/s")  # fmt: skip
     try:
         from stable_baselines3 import SAC
 
@@ -585,7 +586,7 @@ def bench_training(fast: bool) -> None:
         model.learn(total_timesteps=n)
         sac_tps = n / (time.perf_counter() - t0)
         row("  the same, against SB3 SAC (train_freq 4) on adpilot/RandomHulls-v0, the same hulls",
-            1 / tps, 1 / sac_tps, f"SB3 SAC, {sac_tps:,.0f} transitions/s")  # fmt: skip
+            1e6 / tps, 1e6 / sac_tps, f"SB3 SAC, {sac_tps:,.0f}/s")  # fmt: skip
     except ImportError:
         print("  (SB3 SAC not installed: pip install -e '.[sb3]' for its row)", file=sys.stderr)
     gens = 3 if fast else SearchConfig().generations

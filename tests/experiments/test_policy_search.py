@@ -110,3 +110,23 @@ def test_cli_out_must_be_json_and_a_run_writes_the_policy(tmp_path, capsys):
         )
         == 0
     )
+
+
+def test_the_curves_example_reads_the_search_states(tmp_path):
+    import csv
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    for seed in (0, 1):
+        train_policy(tmp_path / f"s{seed}.json", SearchConfig(generations=2, seed=seed, **SMALL), DIST)
+    script = Path(__file__).resolve().parents[2] / "examples" / "policy_curves.py"
+    states = [str(tmp_path / f"s{s}.search.json") for s in (0, 1)]
+    subprocess.run(
+        [sys.executable, str(script), *states, "--out", str(tmp_path / "c")], check=True, capture_output=True
+    )
+    rows = list(csv.DictReader(open(tmp_path / "c" / "policy-curves.csv")))
+    assert sorted({r["seed"] for r in rows}) == ["0", "1"] and len(rows) == 4  # eval_every 1, 2 generations
+    state = json.loads((tmp_path / "s1.search.json").read_text())
+    assert float(rows[-1]["validation_score"]) == pytest.approx(state["history"][-1]["validation"]["score"])
+    assert (tmp_path / "c" / "policy-curves.png").stat().st_size > 10_000
