@@ -19,13 +19,10 @@ def _float(s: str) -> float:
 
 
 def _pair(text: str, field: str) -> tuple[float, float]:
-    try:
-        vals = tuple(float(x) for x in text.split(","))
-    except ValueError:
-        raise ConfigError(field, text, "must be two comma-separated numbers LOW,HIGH") from None
-    if len(vals) != 2:
-        raise ConfigError(field, text, "must be two comma-separated numbers LOW,HIGH")
-    return vals  # type: ignore[return-value]
+    from .train import _floats  # the CLI's one parser of comma-separated numbers
+
+    lo, hi = _floats(text, field, 2)
+    return lo, hi
 
 
 def cmd_train_policy(args: argparse.Namespace) -> int:
