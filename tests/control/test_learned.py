@@ -117,6 +117,53 @@ def test_swing_distance_matches_a_simulated_ramp():
         assert v == pytest.approx(v0 + alpha * t_sw * (ut - 1) / 2, rel=1e-6, abs=1e-12)
 
 
+@pytest.mark.parametrize(
+    ("v0", "ut"),
+    [(0.0008, 0.0), (0.0004, -0.6), (0.0002, 0.8), (-0.0004, 0.9), (0.0006, 0.2)],
+)
+def test_swing_distance_is_the_heading_extreme_when_the_turn_stops_during_the_swing(v0, ut):
+    """d_sw is the most the heading advances during the swing (simulated ramp), not where the swing ends.
+
+    The cases stop turning toward the set-point before the rudder reaches the other side (a small
+    change, a slow rudder) or turn away first; the effort's edge (c_sw = 1, k_b = 0, c_lag = 0) is at
+    |e| = max over the swing of the advance, which the format-1 law put at the swing's end.
+    """
+    alpha, t_rev = 4e-4, 10.0
+    t_sw = t_rev * 0.5 * (1 + ut)
+    n = 200_000
+    dt = t_sw / n
+    v, d, d_max = v0, 0.0, 0.0
+    for i in range(n):
+        u = ut - (ut + 1) * (i + 0.5) / n
+        d += v * dt + 0.5 * alpha * u * dt * dt
+        v += alpha * u * dt
+        d_max = max(d_max, d)
+    assert v < 0.0 or v0 < 0.0  # the turn toward the set-point stopped (or never started) within the swing
+    p = np.array(START)
+    p[0], p[1], p[2] = 0.0, 1.0, 0.0
+    p[3] = math.log(1e-9)
+    p[10] = math.log(10.0)
+    args = (np.float64(v0), np.float64(ut), np.float64(alpha), np.float64(0.0), np.float64(0.0), 20.0, t_rev, p, 1.0)
+    assert d_max > 0.0
+    assert float(policy_effort(np.float64(d_max * (1 + 1e-3)), *args)) > 0
+    assert float(policy_effort(np.float64(d_max * (1 - 1e-3)), *args)) < 0
+
+
+def test_effort_is_continuous_in_the_yaw_rate():
+    """No jump where the yaw rate toward the set-point changes sign (the format-1 law had one: chatter)."""
+    rng = np.random.default_rng(5)
+    p = np.array(START)
+    for _ in range(200):
+        e, ut = rng.uniform(0.001, 0.05), rng.uniform(-1, 1)
+        alpha, beta = rng.uniform(1e-4, 1e-2), rng.uniform(-0.01, 0.05)
+        tau, t_rev = rng.uniform(3, 40), rng.uniform(1, 30)
+        us = [
+            float(policy_effort(np.float64(e), np.float64(r), np.float64(ut), alpha, beta, 0.0, tau, t_rev, p, 0.2))
+            for r in (-1e-9, 1e-9)
+        ]
+        assert abs(us[0] - us[1]) < 1e-4
+
+
 def test_rls_recovers_a_first_order_model():
     """Noise-free data from ṙ = α u − β r + c (exact discretisation): the estimate converges to it."""
     tau, h = 20.0, 0.25
@@ -232,6 +279,7 @@ def test_policy_file_round_trip_and_damage(tmp_path):
     data = json.loads(f.read_text())
     for bad, word in (
         ({**data, "format_version": 99}, "format_version"),
+        ({**data, "format_version": 1}, "retrain"),  # the earlier switching law's files
         ({**data, "params": data["params"][:3]}, "params"),
         ({**data, "params": [*data["params"][:-1], float("nan")]}, PARAM_NAMES[-1]),
         ({**data, "params": [99.0, *data["params"][1:]]}, "brake_margin"),

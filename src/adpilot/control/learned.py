@@ -33,9 +33,14 @@ rudder from the first-order model is
     D(v) = \frac{\alpha}{\beta^2}\Big(x - \ln(1+x)\Big),\quad x = \frac{\beta v}{\alpha}
     \qquad(\to v^2/2\alpha \text{ as } \beta \to 0;\ \infty \text{ if } 1 + x \le 0),
 
-Before it, while the rudder swings over, in t_sw = t_rev (1 + u_t)/2 from the toward-effort u_t
-now (t_rev = 2δ_max/δ̇_max), the ship turns d_sw = v t_sw + α t_sw² (2u_t − 1)/6 and leaves the
-swing at v₁ = v + α t_sw (u_t − 1)/2; the hull's own lag adds c_lag τ_s v. (Modelling the lag as a
+Before it, while the rudder swings over from the toward-effort u_t now (t_rev = 2δ_max/δ̇_max),
+the rate is v(t) = v + α(u_t t − t²/t_rev) and the heading advances d(t) = v t + α t² (u_t/2 −
+t/3t_rev) for the swing's t_sw = t_rev (1 + u_t)/2; d_sw is the most it advances, d_sw = max(0,
+d(t_e)), at t_e = t_sw or at the later root t* of v(t) if the turn stops during the swing (a small
+course change or a slow rudder: the heading's extreme is at t*, not at t_sw), or now if it only
+turns away; it leaves the swing at v₁ = v(t_e); the hull's own lag adds c_lag τ_s v. (Format 1
+policies took the swing to its end even when the turn had stopped, which underestimates the
+stop on small changes and slow rudders, the policy's most frequent overshoot.) (Modelling the lag as a
 delay during which the yaw acceleration goes on was tried and trained worse: 1.05 against 0.87 on
 validation; the sway–yaw coupling answers a rudder reversal at once in part.) The switching
 function and the command are
@@ -130,7 +135,9 @@ MIN_STEP_RAD = math.radians(1.0)
 UNLIMITED_SCALE_RAD = math.radians(35.0)
 
 FORMAT = "adpilot-learned-policy"
-FORMAT_VERSION = 1
+#: 2: the swing's heading extreme (the turn stopping during the swing); format 1 files were trained for
+#: the earlier switching law and are refused (retrain them).
+FORMAT_VERSION = 2
 
 _PARAM_RANGES = {
     "brake_margin": (0.0, 5.0),
@@ -231,10 +238,19 @@ def policy_effort(
     v = s * r
     ut = s * u_applied
     t_sw = t_rev * 0.5 * (1.0 + ut)
-    # the swing from effort ut to −1 at the rudder's rate (first-order model without damping): the
-    # heading it turns and the rate it leaves; then the full-rudder stop from that rate
-    v1 = v + alpha * t_sw * (ut - 1.0) * 0.5
-    d_sw = v * t_sw + alpha * t_sw * t_sw * (2.0 * ut - 1.0) / 6.0
+    # the swing from effort ut toward −1 at the rudder's rate (first-order model without damping):
+    # v(t) = v + α(ut·t − t²/t_rev), heading advance d(t); d_sw is the most it advances during the
+    # swing (t_sw), at t_e: t_sw, or the later root t* of v (the turn stops during the swing), or
+    # now (t_e = 0: it only turns away); the rate it leaves; then the full-rudder stop from that rate
+    tr = np.maximum(t_rev, 1e-300)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        disc = ut * ut + 4.0 * v / (alpha * tr)
+        t_stop = np.where(disc >= 0.0, 0.5 * tr * (ut + np.sqrt(np.maximum(disc, 0.0))), 0.0)
+    t_end = np.clip(t_stop, 0.0, t_sw)
+    d_sw = v * t_end + alpha * t_end * t_end * (0.5 * ut - t_end / (3.0 * tr))
+    t_end = np.where(d_sw > 0.0, t_end, 0.0)
+    d_sw = np.maximum(d_sw, 0.0)
+    v1 = v + alpha * t_end * (ut - t_end / tr)
     brake = kb * braking_distance(np.maximum(v1, 0.0), alpha, beta)
     sigma = err - csw * d_sw - brake - clag * tau_s * v
     eps = np.exp(loglayer) * alpha * tau_s * tau_s
@@ -498,6 +514,8 @@ def load_policy_file(path: str | Path) -> dict[str, Any]:
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise ConfigError("controller", str(path), f"not an {FORMAT} file (no 'format': {FORMAT!r})")
     if data.get("format_version") != FORMAT_VERSION:
-        raise ConfigError(f"{path}: format_version", data.get("format_version"), f"must be {FORMAT_VERSION}")
+        got = data.get("format_version")
+        why = " (format 1 was trained for the earlier switching law: retrain with adpilot train-policy)"
+        raise ConfigError(f"{path}: format_version", got, f"must be {FORMAT_VERSION}" + why * (got == 1))
     data["params"] = list(check_params(data.get("params"), f"{path}: params"))
     return data

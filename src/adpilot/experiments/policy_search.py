@@ -32,7 +32,7 @@ from ..sim.batched import HullDistribution, rollout, sample_batch
 __all__ = ["STATE_FORMAT", "SearchConfig", "train_policy"]
 
 STATE_FORMAT = "adpilot-policy-search"
-STATE_VERSION = 1
+STATE_VERSION = 2  # 2: the switching law of learned.py format 2
 #: The search's initial spread per coefficient (:data:`adpilot.control.learned.PARAM_NAMES`).
 START_STD = (0.3, 0.3, 0.3, 0.7, 0.3, 0.7, 0.3, 0.8, 1.0, 0.5, 0.7)
 #: The seed offset of the validation batch (never a training generation's).

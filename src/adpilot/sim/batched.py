@@ -308,7 +308,9 @@ def rollout(params: np.ndarray, batch: TurnBatch, learning: bool = True, trace: 
     """Run P coefficient vectors (``params`` (P, 10)) on every episode of ``batch`` (module docstring).
 
     Returns ``settling`` (P, M, legs) in units of L/U (the leg's window if it never settles),
-    ``overshoot`` (P, M, legs) as a fraction of the step, ``settled`` (P, M, legs) bool, ``score``
+    ``overshoot`` (P, M, legs) as a fraction of the step, ``settled`` (P, M, legs) bool, ``activity``
+    (P, M, legs) the rudder's travel in each leg's last quarter (the course held) in full rudder
+    angles per L/U (not scored: how hard the policy works the rudder), ``score``
     (P,) the mean of ln(settling) plus the overshoot penalty (lower is better), ``transitions``
     (the number of control periods stepped, P·M·legs·leg_periods); with ``trace``, ``heading``
     (P, M, steps + 1) [rad] and ``rudder`` (P, M, steps) [rad], every integration step.
@@ -335,6 +337,7 @@ def rollout(params: np.ndarray, batch: TurnBatch, learning: bool = True, trace: 
     settling = np.empty((Pn, M, legs))
     overshoot = np.empty((Pn, M, legs))
     settled = np.empty((Pn, M, legs), dtype=bool)
+    activity = np.empty((Pn, M, legs))
     target = np.zeros(M)
     start = 0.0
     big = 50.0 / tau  # the engines' yaw-rate limit r' = 50
@@ -352,6 +355,8 @@ def rollout(params: np.ndarray, batch: TurnBatch, learning: bool = True, trace: 
         last_out = np.full((Pn, M), -1)
         leg_step = np.maximum(np.abs(wrap_angles(target - psi)), MIN_STEP_RAD)  # what the controller sees
         peak = np.zeros((Pn, M))
+        travel = np.zeros((Pn, M))  # the rudder's travel in the leg's last quarter [rad]
+        k_hold = lp - lp // 4
         for k in range(lp):
             e = wrap_angles(target - psi)
             if r_prev is not None:
@@ -370,7 +375,10 @@ def rollout(params: np.ndarray, batch: TurnBatch, learning: bool = True, trace: 
             r_prev = r
             kk = (leg * lp + k) * m
             for j in range(m):
+                a_prev = applied
                 applied = actuator_steps(applied, cmd, dt, batch.amax, batch.rate)
+                if k >= k_hold:
+                    travel = travel + np.abs(applied - a_prev)
                 x = batch.xi[kk + j]
                 v, r, psi = (
                     p00 * v + p01 * r + g0 * applied + x[:, 0],
@@ -397,6 +405,8 @@ def rollout(params: np.ndarray, batch: TurnBatch, learning: bool = True, trace: 
         settling[:, :, leg] = np.where(ok, t_set, window)
         overshoot[:, :, leg] = np.maximum(peak, 0.0) / np.abs(step)
         settled[:, :, leg] = ok
+        hold_time = (lp - k_hold) * m * dt[None, :] / tau
+        activity[:, :, leg] = travel / batch.amax[None, :] / hold_time
     pen = OVERSHOOT_WEIGHT * np.clip(overshoot - OVERSHOOT_FREE, 0.0, 1.0)
     score = np.mean(np.log(settling) + pen, axis=(1, 2))
     extra = {"heading": tr_psi, "rudder": tr_rud} if trace else {}
@@ -405,6 +415,7 @@ def rollout(params: np.ndarray, batch: TurnBatch, learning: bool = True, trace: 
         "settling": settling,
         "overshoot": overshoot,
         "settled": settled,
+        "activity": activity,
         "score": score,
         "transitions": Pn * M * legs * lp,
     }
