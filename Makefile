@@ -42,7 +42,7 @@ benchmark: $(VENV)/.nonlinear
 benchmark-quick: $(VENV)/.core
 	$(BIN)/adpilot benchmark --out $(OUT)-benchmark-quick --quick
 
-# the learned policy for any hull (docs/learned.md): the shipped one is this command's (seed 0, ≈ 2.5 min)
+# the learned policy for any hull (docs/learned.md): the shipped one is this command's (seed 0, ≈ 4 min)
 train-policy: $(VENV)/.core
 	$(BIN)/adpilot train-policy --out $(OUT)-policy/learned.json
 
