@@ -28,4 +28,7 @@ def test_real_time_loop_settles_within_ten_percent(tmp_path):
     r = closed_loop(tmp_path, ship="paper", speed="10", lockstep=False, step_at_s=10.0, duration_s=100.0)
     assert r["events"] == []
     assert r["ratio"] == pytest.approx(1.0, abs=0.10), r
-    assert r["orders_logged"] == r["orders_received"] > 0
+    # the log shows every order the ship received; in real time the simulator may stop with the
+    # autopilot's last order on the wire (logged, not read: one CI run saw 1924 logged, 1923 read)
+    assert r["orders_received"] > 0
+    assert r["orders_received"] <= r["orders_logged"] <= r["orders_received"] + 1
