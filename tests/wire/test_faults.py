@@ -101,9 +101,11 @@ def test_junk_floods_and_huge_lines_do_not_stop_the_autopilot(autopilot):
         time.sleep(0.05)
     stop.set()
     th.join(5)
-    wait_for(lambda: len(src.orders()) >= sent * 0.8, 5, "orders for the headings")
+    # every heading is answered (the controller's period is shorter than the compass's); under the
+    # flood on a loaded machine the last answers may still be on their way when the headings stop
+    # (one CI run had 38 of 40 at the first look), so wait for them rather than look once
+    wait_for(lambda: len(src.orders()) >= sent - 1, 5, "orders for the headings")
     assert proc.poll() is None
-    # every heading was answered (the controller's period is shorter than the compass's)
     assert len(src.orders()) >= sent - 1
     junk.close()
     src.close()
