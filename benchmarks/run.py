@@ -541,9 +541,24 @@ def bench_wire(n: int) -> None:
         for flood in (0, 10_000):
             lat = np.array(_latencies(port, n, flood))
             p99, e99 = float(np.percentile(lat, 99)), float(np.percentile(echo, 99))
-            what = "quiet" if not flood else "under a 10 kHz junk flood"
+            what = "quiet machine" if not flood else "quiet machine, a 10 kHz junk flood on another link"
             row(f"`adpilot autopilot` HDT in → ROR out, p99 of {n} (p50 {np.median(lat) * 1e3:.2f} ms), {what}", p99,
                 e99, "bare echo over loopback, p99", "p99 ≤ 5 ms", p99 <= 5e-3)  # fmt: skip
+        # the same with a CPU-bound process on every core beside it (a busy machine: the figure a
+        # user on a loaded computer sees; the echo is measured under the same load)
+        burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
+        try:
+            time.sleep(0.5)
+            echo_l = np.array(_echo_latencies(n))
+            lat = np.array(_latencies(port, n, 0))
+        finally:
+            for b in burners:
+                b.kill()
+                b.wait()
+        p99, e99 = float(np.percentile(lat, 99)), float(np.percentile(echo_l, 99))
+        row(f"  the same with a CPU-bound process on each of the {os.cpu_count()} cores (p50 "
+            f"{np.median(lat) * 1e3:.2f} ms)", p99, e99, "bare echo under the same load, p99",
+            "p99 ≤ 5 ms", p99 <= 5e-3)  # fmt: skip
     finally:
         proc.terminate()
         proc.wait(30)

@@ -65,3 +65,41 @@ def test_the_bound_command_on_a_nonlinear_hull_gives_both_bounds(tmp_path, capsy
     assert nl["status"] == "ok" and s["ship"]["model"] == "mmg"
     assert 1.0 <= nl["settle_in_band_s"] / s["times_s"]["settle-in-band"] < 1.06
     assert "its linearisation's (LP)" in capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def kvlcc2_90():
+    """The benchmark's kvlcc2-mmg +90° cell bound (its own time, the SOLAS rudder), with its tail found."""
+    from adpilot.experiments.benchmark import BOUND_GRID_S, BOUND_TAIL_S, BOUND_TOL_S
+    from adpilot.experiments.cells import bench_ship
+
+    h = bench_ship("kvlcc2-mmg")
+    lim, f = RUDDER_PRESETS[h.rudder], h.factor
+    plant = NonlinearShip(h.particulars)
+    kw = {"band": 0.02, "grid_s": BOUND_GRID_S * f, "t_max": 2000 * f, "tol": BOUND_TOL_S * f}
+    args = (plant, 0.0, math.radians(90.0), lim.max_angle_rad, lim.max_rate_radps)
+    return args, kw, min_time_settle_in_band_nonlinear(*args, tail_start_s=BOUND_TAIL_S * f, **kw)
+
+
+def test_the_nonlinear_bound_takes_the_nonlinear_hulls_own_converged_tail(kvlcc2_90):
+    args, kw, b = kvlcc2_90
+    assert b.ok and b.info["tail_converged"]
+    tails, times = b.info["tails_s"], b.info["times_s"]
+    # the linearisation's tail (the first tried) was too short for the nonlinear hull: > 0.5 % long
+    assert len(tails) >= 2 and times[0] > 1.005 * b.time_s
+    # independently: the NLP with twice the returned tail, fixed, changes the bound by < 0.5 %
+    longer = min_time_settle_in_band_nonlinear(*args, tail_s=2 * b.tail_s, **kw)
+    assert longer.ok and abs(longer.time_s - b.time_s) < 0.005 * b.time_s
+    assert longer.info["tail_converged"] is False and longer.tail_s == pytest.approx(2 * b.tail_s, rel=0.01)
+
+
+def test_the_bound_commands_tail_reaches_the_nonlinear_bound(tmp_path):
+    import json
+
+    from adpilot.cli import main
+
+    out = tmp_path / "b"
+    assert main(["bound", "--particulars", "kvlcc2-mmg", "--rudder", "solas", "--to-deg", "10", "--grid-s", "0.5",
+                 "--tail-s", "200", "--out", str(out)]) == 0  # fmt: skip
+    nl = json.loads((out / "summary.json").read_text())["nonlinear"]
+    assert nl["status"] == "ok" and nl["tail_s"] == pytest.approx(200.0, rel=0.01) and nl["tail_converged"] is False

@@ -41,6 +41,39 @@ def test_the_kept_policy_is_no_worse_than_the_start_on_validation(tmp_path):
     assert state["best_validation"] == pytest.approx(scores[1], abs=1e-12)
 
 
+def test_training_improves_on_its_start_by_a_margin(tmp_path):
+    """Three generations of the small search beat the start by ≥ 5 % on the validation episodes (measured 9 %).
+
+    Fails when the improvement step is broken (e.g. the best-validation update never taken: the kept
+    policy is then the start).
+    """
+    cfg = SearchConfig(generations=3, **SMALL)
+    state = train_policy(tmp_path / "p.json", cfg, DIST)
+    val = validation_batch(cfg, DIST)
+    scores = rollout(np.array([START, state["best_params"]]), val)["score"]
+    assert scores[1] <= 0.95 * scores[0]
+    assert state["best_generation"] >= 0 and state["best_params"] != list(START)
+    assert load_policy_file(tmp_path / "p.json")["params"] == state["best_params"]
+
+
+def test_the_shipped_policy_beats_the_start_on_its_own_validation_episodes():
+    """The packaged policy, re-scored on the validation episodes its training file names.
+
+    Its score is the recorded one to 1e-4 (across machines it moves by a few 1e-6: a settling time
+    on a sampled grid can move by one sample where a crossing is marginal; docs/architecture.md),
+    and at least 20 % better than the untrained start (measured 0.661 vs 0.972).
+    """
+    from importlib import resources
+
+    data = json.loads(resources.files("adpilot.control").joinpath("presets", "learned.json").read_text())
+    trained = data["trained"]
+    cfg = SearchConfig(**trained["config"])
+    dist = HullDistribution.from_mapping(trained["distribution"])
+    s_start, s_shipped = rollout(np.array([START, data["params"]]), validation_batch(cfg, dist))["score"]
+    assert s_shipped == pytest.approx(trained["best_validation"], rel=1e-4)
+    assert s_shipped <= 0.8 * s_start
+
+
 def test_resume_refuses_other_options_and_damage(tmp_path):
     train_policy(tmp_path / "p.json", SearchConfig(generations=1, **SMALL), DIST)
     with pytest.raises(ConfigError, match="other options"):

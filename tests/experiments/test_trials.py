@@ -133,3 +133,33 @@ def test_ship_command_prints_the_linearisation_of_a_nonlinear_hull(capsys):
     s = json.loads(capsys.readouterr().out)
     assert s["nonlinear"]["model"] == "mmg" and s["source"] == "linearised kvlcc2-mmg"
     assert s["nonlinear"]["propeller_rps"] == pytest.approx(nonlinear_hull("kvlcc2-mmg").rps)
+
+
+def test_the_tank_model_is_froude_similar_to_its_full_scale_ship(tmp_path, capsys):
+    """kvlcc2-mmg-l7 runs with its ship's SOLAS gear Froude-scaled (15.69 °/s): the dimensionless trials agree."""
+    import json
+    import math
+
+    from adpilot.cli import main
+    from adpilot.plant.actuator import RUDDER_PRESETS, rudder_for_ship
+
+    assert rudder_for_ship(7.0, 1.179, "kvlcc2-mmg-l7") == "solas-l7"
+    assert math.degrees(RUDDER_PRESETS["solas-l7"].max_rate_radps) == pytest.approx(2.32 * math.sqrt(320 / 7))
+    assert main(["trials", "--ships", "kvlcc2-mmg,kvlcc2-mmg-l7", "--out", str(tmp_path)]) == 0
+    full, model = json.loads((tmp_path / "trials.json").read_text())["ships"]
+    assert (full["ship"], model["ship"]) == ("kvlcc2-mmg", "kvlcc2-mmg-l7")
+    n = 0
+    for trial, vals in full["trials"].items():
+        for k, v in vals.items():
+            if isinstance(v, bool) or not isinstance(v, float) or k.endswith(("_m", "_mps", "_s", "_degps")):
+                continue  # dimensional: lengths, speeds, times and rates scale with the model
+            assert model["trials"][trial][k] == pytest.approx(v, rel=1e-3), (trial, k)
+            n += 1
+    assert n >= 15
+    # the overrides simulate has: a published test condition can be set on trials too
+    out = tmp_path / "o"
+    assert main(["trials", "--ships", "kvlcc2-mmg-l7", "--max-rate-degps", "40", "--out", str(out)]) == 0
+    fast = json.loads((out / "trials.json").read_text())["ships"][0]["trials"]["zigzag-10"]
+    assert fast["first_overshoot_deg"] < model["trials"]["zigzag-10"]["first_overshoot_deg"] - 0.3
+    assert main(["trials", "--ships", "kvlcc2-mmg", "--max-angle-deg", "-3", "--out", str(out)]) == 2
+    assert "--max-angle-deg" in capsys.readouterr().err

@@ -89,6 +89,38 @@ def test_the_distribution_is_wider_than_the_fleet():
     assert not set(HELD_OUT) & set(FLEET)
 
 
+def _ratios(p):
+    return np.array([p.beam_m / p.length_m, p.draught_m / p.beam_m, p.block_coefficient, p.xg_m / p.length_m])
+
+
+def test_no_training_or_validation_episode_is_a_held_out_hull():
+    """Every hull the shipped policy's training drew (each generation's batch and the validation
+    episodes, re-drawn from its seeds) differs from every held-out hull: in length by > 5 % or in a
+    shape ratio (B/L, T/B, Cb, x_G/L) by > 2 % of the ratio's range."""
+    import json
+    import re
+    from importlib import resources
+
+    from adpilot.experiments.policy_search import SearchConfig, generation_draws, validation_batch
+
+    data = json.loads(resources.files("adpilot.control").joinpath("presets", "learned.json").read_text())
+    cfg = SearchConfig(**data["trained"]["config"])
+    dist = HullDistribution.from_mapping(data["trained"]["distribution"])
+    names = list(validation_batch(cfg, dist).names)
+    for g in range(cfg.generations):  # the trainer's own batches (policy_search.train_policy)
+        names += generation_draws(cfg, dist, g, len(START))[1].names
+    assert len(names) == cfg.validation_episodes + cfg.generations * cfg.episodes
+    pat = r"L=([\d.]+) m, B/L=([\d.]+), T/B=([\d.]+), Cb=([\d.]+), xg/L=([+-][\d.]+)"
+    drawn = np.array([[float(x) for x in re.match(pat, n).groups()] for n in names])
+    span = np.array(
+        [np.ptp(getattr(dist, k)) for k in ("beam_ratio", "draught_ratio", "block_coefficient", "xg_ratio")]
+    )
+    for name, p in HELD_OUT.items():
+        near_l = np.abs(drawn[:, 0] / p.length_m - 1.0) <= 0.05
+        near_shape = np.all(np.abs(drawn[:, 1:] - _ratios(p)) <= 0.02 * span, axis=1)
+        assert not np.any(near_l & near_shape), (name, [names[i] for i in np.flatnonzero(near_l & near_shape)])
+
+
 def test_sampling_is_deterministic_and_the_seed_matters():
     a = sample_batch(np.random.SeedSequence(5), 4, HullDistribution(), 1, 2.0)
     b = sample_batch(np.random.SeedSequence(5), 4, HullDistribution(), 1, 2.0)

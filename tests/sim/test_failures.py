@@ -5,10 +5,17 @@ import math
 import numpy as np
 import pytest
 
-from adpilot.control import mpc as mpc_mod
 from adpilot.metrics import leg_metrics
 from adpilot.sim import RunSpec, run
-from adpilot.sim.plant import LOST_HEADING_RAD, MAX_YAW_RATE_PRIME, leg_target, range_code, state_limits
+from adpilot.sim.plant import (
+    LOST_AT_END_RATE_PRIME,
+    LOST_HEADING_RAD,
+    MAX_YAW_RATE_PRIME,
+    end_event,
+    leg_target,
+    range_code,
+    state_limits,
+)
 
 
 def test_range_code_and_leg_target():
@@ -113,7 +120,6 @@ def test_a_failed_qp_is_recorded_and_the_rudder_is_held(monkeypatch):
     # held: over the failed periods the command is the rudder angle at the start of each period
     k = [990 + 10 * i for i in range(10)]
     np.testing.assert_array_equal(res.rudder_cmd[k], res.rudder[[j - 1 for j in k]])
-    assert mpc_mod.MPCController is not None
 
 
 def test_mpc_counts_its_solver_statuses():
@@ -137,3 +143,59 @@ def test_a_yaw_rate_beyond_any_hull_ends_the_run(engine):
     r_lim = MAX_YAW_RATE_PRIME * 12.0 / 40.0
     k = round(float(res.events[0].split("t = ")[1].split(" s")[0]) / 0.01)
     assert abs(res.yaw_rate[k]) > r_lim and abs(res.yaw_rate[k - 1]) <= r_lim
+
+
+def _states(psi, r):
+    x = np.zeros((len(psi), 3))
+    x[:, 1], x[:, 2] = r, psi
+    return x
+
+
+def test_the_end_of_a_run_that_runs_away_is_lost_and_a_settling_one_is_not():
+    n, dt, L, U = 101, 1.0, 180.0, 9.0
+    legs = ((0.0, 100.0, math.pi / 2),)
+    ref = np.full(n, math.pi / 2)
+    # ends 359.97° off, still turning away: lost, although the range check (a full turn) never fired
+    psi = np.linspace(0.0, math.pi / 2 - math.radians(359.97), n)
+    ev = end_event(_states(psi, -0.05), ref, legs, dt, L, U)
+    assert ev is not None and ev.startswith("diverged at t = 100.000 s (the run's end): lost, the heading 360°")
+    # 134° off, turning away at r' = 1.2: lost; the same rate towards the set-point: not lost (still turning)
+    psi = np.full(n, math.pi / 2 - math.radians(134.0))
+    r_fast = 1.2 * U / L
+    ev = end_event(_states(psi, -r_fast), ref, legs, dt, L, U)
+    assert ev is not None and "turning away" in ev and "r' = 1.2" in ev
+    assert end_event(_states(psi, +r_fast), ref, legs, dt, L, U) is None
+    # turning away slower than the limit (an overshoot at the window's end): not lost
+    assert end_event(_states(psi, -0.9 * LOST_AT_END_RATE_PRIME * U / L), ref, legs, dt, L, U) is None
+    # settled, and a target 350° away on the compass that is 10° away on the unwrapped axis: not lost
+    assert end_event(_states(np.full(n, math.pi / 2), 0.0), ref, legs, dt, L, U) is None
+    psi = np.full(n, math.radians(-10.0))
+    assert end_event(_states(psi, 0.0), np.full(n, math.radians(340.0)), ((0.0, 100.0, 0.0),), dt, L, U) is None
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_a_run_that_ends_lost_is_flagged_in_both_engines(engine):
+    # the paper's PID on the 320 m tanker in its own time: 314° off at the end of turn-90-long, still turning
+    # away, inside the full-turn range check (stored ok before)
+    spec = RunSpec.create("pid-paper", scenario="turn-90-long", ship="kvlcc2", rudder="fast", time_scale="ship")
+    res = run(spec, engine)
+    assert len(res.events) == 1 and "(the run's end): lost, the heading 314° from its set-point" in res.events[0]
+    # on the 40 m patrol boat pid-tuned ends its 90° turn swinging away from the set-point at r' > 1
+    spec = RunSpec.create("pid-tuned", scenario="turn-90", ship="patrol-40", rudder="fast", time_scale="ship")
+    res = run(spec, engine)
+    assert len(res.events) == 1 and "lost, turning away from its set-point" in res.events[0]
+    assert not math.isfinite(leg_metrics(res)[0]["settling_time_s"])
+
+
+def test_a_lost_run_is_stored_diverged_and_counted(tmp_path):
+    from adpilot.experiments.store import RunStore
+    from adpilot.experiments.sweep import SweepPlan, SweepPoint, run_sweep, summary_rows
+
+    spec = RunSpec.create("pid-paper", scenario="turn-90-long", ship="kvlcc2", rudder="fast", time_scale="ship")
+    plan = SweepPlan("lost", (0,), (SweepPoint(0, {"controller": "pid-paper"}, spec),), ("controller",), 0.02)
+    run_sweep(plan, tmp_path, workers=1, quiet=True)
+    with RunStore(tmp_path / "runs.sqlite", create=False) as store:
+        (row,) = store.runs()
+    assert row["status"] == "diverged" and "lost" in row["reason"]
+    rows = summary_rows(plan, [row])
+    assert rows and all(r["n_diverged"] == 1 and r["n_lost"] == 1 for r in rows)

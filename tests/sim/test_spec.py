@@ -157,3 +157,22 @@ def test_the_simulator_refuses_a_controller_built_for_another_rudder():
     with pytest.raises(ConfigError, match="one RunSpec"):
         simulate(ctrl, SCENARIOS["turn-90"], rudder=rudder_preset("fast"))
     assert math.isinf(ctrl.context.max_rudder_rad)
+
+
+def test_every_benchmark_cells_spec_survives_its_round_trip():
+    """``from_dict(to_dict())`` gives the same spec and key for every cell kind (ship time, nonlinear, sea)."""
+    from adpilot.experiments.benchmark import ADAPTIVE_FROM_LINEARISATION, default_cells, sea_cells
+    from adpilot.experiments.cells import HELD_OUT, bench_ship
+
+    ships = [bench_ship(n) for n in ("paper", "usv-6", "kvlcc2", "kvlcc2-mmg", "mariner-nl", sorted(HELD_OUT)[0])]
+    cells = default_cells(False, ships) + sea_cells(False, ships)
+    kinds = set()
+    for cell in cells:
+        ctrls = ["pid-tuned", "learned", ADAPTIVE_FROM_LINEARISATION if cell.hull.nonlinear else "mpc-adaptive"]
+        for ctrl in ctrls:
+            spec = cell.spec(ctrl)
+            back = RunSpec.from_dict(spec.to_dict())
+            assert back.key() == spec.key() and back.time_scale_factor == spec.time_scale_factor, (cell.name, ctrl)
+            assert back.replace(seed=3).key() == spec.with_seed(3).key()
+        kinds.add((cell.hull.time_scale, cell.hull.nonlinear, cell.sea is not None))
+    assert {("ship", False, False), ("as-given", False, False), ("ship", True, False), ("ship", True, True)} <= kinds

@@ -79,6 +79,14 @@ def test_the_order_is_on_the_wires_sign_and_limited():
     assert orders(out) == [pytest.approx(-20.0)]
     rec = [r for r in log if r["why"] == "order"][-1]
     assert rec["limited"] and rec["command_deg"] == pytest.approx(50) and rec["order_deg"] == pytest.approx(20)
+    # the operator's status line prints what went on the wire (port −), not the project's sign
+    from collections import Counter
+    from types import SimpleNamespace
+
+    from adpilot.wire.autopilot import status_line
+
+    line = status_line(ap, SimpleNamespace(counters=Counter(), connected=1))
+    assert "order -20.0° (starboard +, as on the wire)" in line
 
 
 def test_rate_from_rot_else_from_the_headings_and_rudder_feedback_from_rsa():

@@ -9,6 +9,7 @@ import time
 import pytest
 
 from adpilot.cli import main
+from adpilot.plant.ship.fleet import FLEET
 from adpilot.wire.loopback import start, wait_port
 
 
@@ -80,3 +81,26 @@ def test_a_killed_sil_keeps_its_trace_so_far(tmp_path):
     assert t[0] == 0.0 and t[-1] > 5.0  # at 5× real time, more than 1 s of wall clock's worth
     assert all(b - a == pytest.approx(0.01) for a, b in itertools.pairwise(t))  # every step, none twice
     assert not (tmp_path / "trace.csv").exists()
+
+
+@pytest.mark.parametrize("hull", [*sorted(FLEET), "kvlcc2-mmg", "mariner-nl"])
+def test_the_documented_sil_command_fits_every_hull(hull, tmp_path, capsys):
+    """The README's ``adpilot sil --particulars H --rudder-from external --speed 1`` on any hull: its
+    default duration fits the hull's own step (an hour, or as long as the step cap allows), and the
+    same command runs (a few seconds, as fast as it can, no client to wait for)."""
+    from adpilot.cli import build_parser
+    from adpilot.cli.sil import SIL_DURATION_S, default_duration, sil_config, spec_of
+    from adpilot.sim.plant import MAX_STEPS
+    from adpilot.wire.sil import SilShip
+
+    argv = ["sil", "--particulars", hull, "--rudder-from", "external", "--speed", "1"]
+    args = build_parser().parse_args(argv)
+    spec = spec_of(args)
+    d = default_duration(spec.dt_s)
+    ship = SilShip(spec, sil_config(args), d)  # the constructor refused an hour on usv-6 before
+    assert ship.n <= MAX_STEPS and (d == SIL_DURATION_S or ship.n >= 0.99 * MAX_STEPS)
+    out = tmp_path / "run"
+    rc = main([*argv[:-1], "max", "--wait-clients", "0", "--duration", "3", "--nmea", "tcp-listen://127.0.0.1:0",
+               "--out", str(out), "--quiet"])  # fmt: skip
+    assert rc == 0 and (out / "metrics.json").is_file()
+    capsys.readouterr()

@@ -78,8 +78,14 @@ def cmd_bound(args: argparse.Namespace) -> int:
         from ..experiments.bound_nonlinear import casadi_available, min_time_settle_in_band_nonlinear
 
         if casadi_available():
-            nb = min_time_settle_in_band_nonlinear(plant, *case, band=args.band, grid_s=args.grid_s)
-            nonlinear = {"settle_in_band_s": nb.time_s, "status": nb.status, "linearised_s": nb.linearised_s}
+            nb = min_time_settle_in_band_nonlinear(plant, *case, band=args.band, grid_s=args.grid_s, tail_s=args.tail_s)
+            nonlinear = {
+                "settle_in_band_s": nb.time_s,
+                "status": nb.status,
+                "linearised_s": nb.linearised_s,
+                "tail_s": nb.tail_s,
+                "tail_converged": bool(nb.info.get("tail_converged", False)),
+            }
         else:
             nonlinear = {
                 "settle_in_band_s": math.nan,
@@ -94,7 +100,12 @@ def cmd_bound(args: argparse.Namespace) -> int:
         print(
             f"{plant.hull.name} is a nonlinear hull: the bounds above are its linearisation's (LP); "
             + (
-                f"settle-in-band on the nonlinear model (IPOPT): {t:.2f} s"
+                f"settle-in-band on the nonlinear model (IPOPT): {t:.2f} s, tail {nonlinear['tail_s']:g} s"
+                + (
+                    " (converged: doubling it changes the bound by < 0.5 %)"
+                    if nonlinear["tail_converged"]
+                    else " (fixed)"
+                )
                 if math.isfinite(t)
                 else f"no nonlinear bound: {nonlinear['status']}"
             )

@@ -30,7 +30,9 @@ def cmd_ship(args: argparse.Namespace) -> int:
     ts = time_scales(model)
     s["time_scales"] = ts.to_dict()
     s["size_class"] = size_class(model.particulars.length_m)
-    s["rudder_class"] = rudder_for_ship(model.particulars.length_m, model.particulars.speed_mps)
+    s["rudder_class"] = rudder_for_ship(
+        model.particulars.length_m, model.particulars.speed_mps, plant.hull.name if nonlinear else None
+    )
     if args.json:
         from ..io import json_clean
 

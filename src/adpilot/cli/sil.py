@@ -75,6 +75,21 @@ def spec_of(args: argparse.Namespace):
     return _spec_from_args(args)
 
 
+#: The sil's default run [s] of ship time.
+SIL_DURATION_S = 3600.0
+
+
+def default_duration(dt_s: float) -> float:
+    """The default ``--duration`` [s]: :data:`SIL_DURATION_S`, or the most steps a run may have at ``dt_s``.
+
+    A small hull's own step is short (usv-6 in its time: 1.2 ms), so an hour is 3e6 steps, over the
+    simulator's cap (:data:`~adpilot.sim.plant.MAX_STEPS`): the default then ends at the cap.
+    """
+    from ..sim.plant import MAX_STEPS
+
+    return min(SIL_DURATION_S, float(math.floor((MAX_STEPS - 1) * dt_s)))
+
+
 def speed_value(text: str) -> float:
     """``--speed``: a real-time factor > 0, or ``max``."""
     if text.strip().lower() in ("max", "inf"):
@@ -112,17 +127,11 @@ class _PartialTrace:
         self.path.unlink(missing_ok=True)
 
 
-def cmd_sil(args: argparse.Namespace) -> int:
-    """``adpilot sil``: serve the simulated ship until its duration ends or a signal stops it."""
-    from ..io import write_json
-    from ..report.runs import write_run
-    from ..wire.bus import Bus, parse_endpoint
-    from ..wire.sil import SilConfig, SilShip, run_sil
+def sil_config(args: argparse.Namespace):
+    """The :class:`~adpilot.wire.sil.SilConfig` of the sil's flags."""
+    from ..wire.sil import SilConfig
 
-    speed = speed_value(args.speed)
-    endpoints = [parse_endpoint(e, "--nmea") for e in (args.nmea or ["tcp-listen://127.0.0.1:10110"])]
-    spec = spec_of(args)
-    cfg = SilConfig(
+    return SilConfig(
         talker=args.talker,
         sensor_period_s=args.sensor_period,
         position_period_s=args.position_period,
@@ -138,12 +147,26 @@ def cmd_sil(args: argparse.Namespace) -> int:
         rudder_source=args.rudder_from,
         relay=not args.no_relay,
     )
+
+
+def cmd_sil(args: argparse.Namespace) -> int:
+    """``adpilot sil``: serve the simulated ship until its duration ends or a signal stops it."""
+    from ..io import write_json
+    from ..report.runs import write_run
+    from ..wire.bus import Bus, parse_endpoint
+    from ..wire.sil import SilShip, run_sil
+
+    speed = speed_value(args.speed)
+    endpoints = [parse_endpoint(e, "--nmea") for e in (args.nmea or ["tcp-listen://127.0.0.1:10110"])]
+    spec = spec_of(args)
+    cfg = sil_config(args)
     target = None if args.heading_deg is None else math.radians(args.heading_deg)
     if target is not None and not math.isfinite(target):
         raise ConfigError("--heading-deg", args.heading_deg, "must be a finite heading in degrees")
     if cfg.latency_s > 0.0 and math.isinf(speed):
         raise ConfigError("--latency-s", cfg.latency_s, "needs a finite --speed (as fast as it can has no wall clock)")
-    ship = SilShip(spec, cfg, args.duration, math.radians(args.initial_heading_deg), target)
+    duration = default_duration(spec.dt_s) if args.duration is None else args.duration
+    ship = SilShip(spec, cfg, duration, math.radians(args.initial_heading_deg), target)
     partial = None
     if args.out is not None:
         Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -155,7 +178,9 @@ def cmd_sil(args: argparse.Namespace) -> int:
         how = "lockstep" if args.lockstep else ("as fast as it can" if math.isinf(speed) else f"{speed:g}× real time")
         print(
             f"sil: {getattr(args, 'particulars', None) or 'paper'}, rudder from {cfg.rudder_source}, "
-            f"{how}, {args.duration:g} s of ship time (Ctrl-C or SIGTERM ends it and writes the results)",
+            f"{how}, {duration:g} s of ship time"
+            + (" (the most this hull's step allows; a larger --dt for longer)" if duration < SIL_DURATION_S else "")
+            + " (Ctrl-C or SIGTERM ends it and writes the results)",
             flush=True,
         )
         with stop.installed():
@@ -212,7 +237,12 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=_nonneg_int,
         help="start ship time once this many clients are connected (default 1 with --rudder-from external, else 0)",
     )
-    s.add_argument("--duration", type=float, default=3600.0, help="ship time to run [s] (default 3600)")
+    s.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help=f"ship time to run [s] (default {SIL_DURATION_S:g}, or the most a small hull's step allows)",
+    )
     s.add_argument("--initial-heading-deg", type=float, default=0.0)
     s.add_argument("--heading-deg", type=float, help="the first heading to steer (default: the initial heading)")
     s.add_argument("--talker", default="II", help="talker ID of the ship's sentences (default II)")

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..errors import ConfigError
-from .common import _path
+from .common import _path, _rudder_override_flags
 
 __all__ = ["cmd_trials", "register"]
 
@@ -16,7 +16,7 @@ def cmd_trials(args: argparse.Namespace) -> int:
     from ..experiments.trials import run_trials
     from ..plant.actuator import RUDDER_PRESETS, rudder_for_ship
     from ..report.trials_report import trials_markdown, write_trials
-    from .common import _ship_plant
+    from .common import _rudder_flags, _ship_plant
 
     names = [x.strip() for x in args.ships.split(",")]
     if not names or any(not x for x in names):
@@ -27,7 +27,7 @@ def cmd_trials(args: argparse.Namespace) -> int:
     results = []
     for name, plant in plants:
         p = plant.particulars
-        rudder = RUDDER_PRESETS[args.rudder or rudder_for_ship(p.length_m, p.speed_mps)]
+        rudder = _rudder_flags(args, RUDDER_PRESETS[args.rudder or rudder_for_ship(p.length_m, p.speed_mps, name)])
         print(f"trials: {name} ({getattr(plant, 'kind', 'linear')}), rudder {rudder.name} ...", flush=True)
         results.append(run_trials(plant, rudder, args.dt, name=name))
     paths = write_trials(results, args.out)
@@ -45,7 +45,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="comma-separated hulls: fleet names, nonlinear hulls (kvlcc2-mmg, mariner-nl) or ship files "
         "(default: kvlcc2,kvlcc2-mmg — the linear and the MMG model of one tanker)",
     )
-    s.add_argument("--rudder", help="rudder preset for every hull (default: each hull's class rule)")
+    s.add_argument(
+        "--rudder", help="rudder preset for every hull (default: each hull's class rule; a scale model its ship's)"
+    )
+    _rudder_override_flags(s)
     s.add_argument("--dt", type=float, default=None, help="integration step [s] (default: (L/U)/400)")
     s.add_argument("--out", type=_path, required=True, metavar="DIR")
     s.set_defaults(func=cmd_trials, flags={})

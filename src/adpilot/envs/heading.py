@@ -237,6 +237,9 @@ class HeadingControlEnv(gym.Env):
             from ..metrics import leg_metrics
 
             X, ref, cmd, app = ep.arrays(ep.n)
-            res = build_result(X, ref, cmd, app, ep.dt, self.scenario, 0, {}, {}, [], "python")
+            dims = ep.plant.particulars
+            res = build_result(
+                X, ref, cmd, app, ep.dt, self.scenario, 0, {}, {}, [], "python", hull=(dims.length_m, dims.speed_mps)
+            )
             info["legs"] = [{k: v for k, v in leg.items() if k != "reasons"} for leg in leg_metrics(res)]
         return self._obs(), float(reward), False, truncated, info

@@ -67,6 +67,7 @@ from .cells import (  # re-exported: the cells are defined in adpilot.experiment
     BENCH_DT_S,
     BENCH_FLEET,
     BENCH_RUDDER,
+    BOUND_GRID_S,
     MANOEUVRES,
     QUICK_MANOEUVRES,
     QUICK_SEEDS,
@@ -153,12 +154,13 @@ def _bound_key(hull: BenchShip, step_deg: float) -> dict[str, Any]:
     if hull.nonlinear:  # recomputed when CasADi is installed (or removed)
         from .bound_nonlinear import casadi_available
 
-        key["bound"] = "nonlinear-ipopt" if casadi_available() else "linearised-lp"
+        # the nonlinear bound's tail is the nonlinear hull's own (converged), not the linearisation's
+        key["bound"] = "nonlinear-ipopt-own-tail" if casadi_available() else "linearised-lp"
     return key
 
 
-#: The bound's LP grid, starting tail and bisection tolerance [s] for the paper's ship (scaled per hull).
-BOUND_GRID_S = 0.25
+#: The bound's starting tail and bisection tolerance [s] for the paper's ship (scaled per hull); its
+#: grid is :data:`~adpilot.experiments.cells.BOUND_GRID_S`.
 BOUND_TAIL_S = 60.0
 BOUND_TOL_S = 0.01
 
@@ -200,6 +202,7 @@ def _compute_nonlinear_bound(hull: BenchShip, step: float, lim, kw: dict[str, An
             return {
                 "settle_in_band_s": nb.time_s,
                 "tail_s": nb.tail_s,
+                "tail_converged": bool(nb.info.get("tail_converged", False)),
                 "kind": "nonlinear",
                 "status": nb.status,
                 "linearised_s": nb.linearised_s,

@@ -157,6 +157,10 @@ def _simulate(plant: NonlinearShip, x0: np.ndarray, rudder: np.ndarray, hs: np.n
     return np.array(out)
 
 
+#: The nonlinear bound's tail is doubled until doubling it changes the bound by less than this fraction.
+TAIL_CONVERGENCE = 0.005
+
+
 def min_time_settle_in_band_nonlinear(
     plant: NonlinearShip,
     heading_from_rad: float,
@@ -166,17 +170,28 @@ def min_time_settle_in_band_nonlinear(
     *,
     band: float = 0.02,
     grid_s: float = 0.25,
+    tail_s: float | None = None,
     tail_start_s: float = 60.0,
     tol: float = 0.01,
     t_max: float = 2000.0,
+    max_tail_s: float | None = None,
 ) -> NonlinearBound:
     """The least settle-in-band time IPOPT finds on the nonlinear ``plant`` (module docstring).
 
     The linearised model's LP bound (:func:`~adpilot.experiments.bound.min_time_settle_in_band`,
-    same grid, band, limits and tail rule) is computed first: it gives the grid, the tail and the
-    start, and is returned as ``linearised_s``.
+    same grid, band, limits and tail rule) is computed first: it gives the grid, the starting tail
+    and the start, and is returned as ``linearised_s``.
+
+    The tail is the nonlinear hull's own: with ``tail_s`` None (default) the NLP is solved with the
+    linearised LP's converged tail, then with twice that tail, and so on, until doubling the tail
+    changes the bound by less than :data:`TAIL_CONVERGENCE` (0.5 %); the longer tail's solution is
+    returned (a longer tail can only lower the bound) with ``info["tail_converged"]``. The
+    linearised model's tail alone is too short for a nonlinear hull, which turns back slower (on
+    ``kvlcc2-mmg`` +90° it gave a bound 1.2 % long). A number ``tail_s`` [s] fixes the tail of
+    both the LP and the NLP. ``max_tail_s`` (default: the LP's horizon limit) caps the doubling;
+    reaching it unconverged is said in ``info``.
     """
-    from .bound import min_time_settle_in_band
+    from .bound import MAX_LP_STEPS, min_time_settle_in_band
 
     ca = _casadi()
     t0 = time.monotonic()
@@ -192,15 +207,55 @@ def min_time_settle_in_band_nonlinear(
         grid_s=grid_s,
         tol=tol,
         t_max=t_max,
+        tail_s=tail_s,
         tail_start_s=tail_start_s,
     )
     if not math.isfinite(lp.time_s):
         return NonlinearBound(
             math.nan, "linearised LP infeasible", math.nan, grid_s, 0.0, np.zeros(0), np.zeros((1, 4)), math.nan, 0.0
         )
-    h_lp = lp.h
     NT = max(1, math.ceil(lp.time_s / grid_s - 1e-9))
     n_tail = len(lp.rudder) - NT
+    if tail_s is not None:
+        res = _solve(ca, plant, lp, NT, n_tail, heading_from_rad, heading_to_rad, max_angle_rad, max_rate_radps, band)
+        res.info["tail_converged"] = False
+        res.info["tails_s"] = [res.tail_s]
+        return _with_wall(res, t0)
+    cap = max_tail_s if max_tail_s is not None else MAX_LP_STEPS * grid_s
+    case = (heading_from_rad, heading_to_rad, max_angle_rad, max_rate_radps, band)
+    res = _solve(ca, plant, lp, NT, n_tail, *case)
+    tried = [(res.tail_s, res.time_s)]
+    converged = False
+    while res.ok and 2 * n_tail * lp.h <= cap + 1e-9:
+        n_tail *= 2
+        longer = _solve(
+            ca, plant, lp, NT, n_tail, heading_from_rad, heading_to_rad, max_angle_rad, max_rate_radps, band
+        )
+        tried.append((longer.tail_s, longer.time_s))
+        if not longer.ok:
+            break  # the shorter tail's solution stands (a feasible rudder sequence), unconverged
+        change = abs(res.time_s - longer.time_s) / res.time_s
+        res = longer if longer.time_s <= res.time_s else res
+        if change < TAIL_CONVERGENCE:
+            converged = True
+            break
+    res.info["tail_converged"] = converged
+    res.info["tails_s"] = [t for t, _ in tried]
+    res.info["times_s"] = [x for _, x in tried]
+    return _with_wall(res, t0)
+
+
+def _with_wall(res: NonlinearBound, t0: float) -> NonlinearBound:
+    from dataclasses import replace
+
+    return replace(res, wall_s=time.monotonic() - t0)
+
+
+def _solve(
+    ca, plant, lp, NT: int, n_tail: int, heading_from_rad, heading_to_rad, max_angle_rad, max_rate_radps, band
+) -> NonlinearBound:
+    """One NLP: NT intervals of T/NT, ``n_tail`` tail intervals of the LP's step, started from the LP's rudder."""
+    h_lp = lp.h
     N = NT + n_tail
     v_trim, d_trim = plant.trim
     x0 = plant.initial_state(heading_from_rad)[:4]
@@ -248,6 +303,10 @@ def min_time_settle_in_band_nonlinear(
     opti.subject_to(opti.bounded(0.1 * lp.time_s, T, 5.0 * lp.time_s))
     opti.minimize(T + 1e-6 * ca.sumsqr(steps) / max(max_angle_rad, 1e-9) ** 2)
     d_lp = np.clip(np.asarray(lp.rudder, float), -max_angle_rad, max_angle_rad)
+    n_lp_tail = len(d_lp) - NT
+    if n_tail > n_lp_tail:  # a longer tail than the LP's: the rudder rests at its trim there
+        d_lp = np.concatenate([d_lp, np.full(n_tail - n_lp_tail, d_trim)])
+    d_lp = d_lp[:N]
     # starts, in turn, until IPOPT converges: the LP's rudder on its own time; the same stretched
     # by 1.25 (a nonlinear hull turns slower than its linearisation); the stretched one with a
     # quasi-Newton Hessian (more robust at the kinks of the MMG rudder and wake at β = 0)
@@ -277,8 +336,7 @@ def min_time_settle_in_band_nonlinear(
             best = (*cand, stretch, hessian, int(opti.stats().get("iter_count", -1)))
     if best is None:
         return NonlinearBound(
-            math.nan, status, lp.time_s, h_lp, n_tail * h_lp, np.zeros(0), np.zeros((1, 4)), math.nan,
-            time.monotonic() - t0,
+            math.nan, status, lp.time_s, h_lp, n_tail * h_lp, np.zeros(0), np.zeros((1, 4)), math.nan, 0.0, {}
         )  # fmt: skip
     status = "ok"
     T_opt, d_opt, X_opt, stretch, hessian, iters = best
@@ -301,6 +359,6 @@ def min_time_settle_in_band_nonlinear(
         d_opt,
         X_opt,
         math.degrees(max(excess, 0.0)),
-        time.monotonic() - t0,
+        0.0,
         info,
     )

@@ -98,6 +98,9 @@ VALIDATION_MANOEUVRES: dict[str, Scenario] = {
     "port-60": _turn("port-60", -60.0),
 }
 
+#: The bounds' zero-order-hold grid step [s] for the paper's ship (scaled by each hull's time factor).
+BOUND_GRID_S = 0.25
+
 #: The nonlinear hulls of the benchmark (issue 17): the MMG tanker and the Mariner's polynomial model.
 NONLINEAR_FLEET = ("kvlcc2-mmg", "mariner-nl")
 #: Every ship of the benchmark: the linear fleet and the nonlinear hulls.
@@ -189,7 +192,7 @@ def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default
     d = disturbance
     if name in NONLINEAR_HULLS:
         h = nonlinear_hull(name)
-        return BenchShip(name, h, rudder or rudder_for_ship(h.length_m, h.speed_mps), "ship", d)
+        return BenchShip(name, h, rudder or rudder_for_ship(h.length_m, h.speed_mps, name), "ship", d)
     if name in FLEET:
         p = FLEET[name]
         if name in ORIGINAL_FLEET:
@@ -291,6 +294,14 @@ class BenchCell:
             out.append(round(abs(math.degrees(target - prev)), 9))
             prev = target
         return out
+
+    def bound_resolution_s(self) -> float:
+        """The resolution of the cell's summed bound [s]: one bound grid step (in the hull's time) per leg.
+
+        The bound is that of the sampled problem (a zero-order-hold grid of :data:`BOUND_GRID_S`);
+        a controller acting more often may beat it by up to about a grid step per leg.
+        """
+        return len(self.bound_steps_deg()) * BOUND_GRID_S * self.hull.factor
 
     def bound_steps_deg(self) -> list[float]:
         """The step of each leg as its bound is keyed [deg].

@@ -109,6 +109,18 @@ def validation_batch(cfg: SearchConfig, dist: HullDistribution):
     )
 
 
+def generation_draws(cfg: SearchConfig, dist: HullDistribution, g: int, n_params: int):
+    """Generation ``g``'s random draws: the candidates' standard normals (population − 1, n_params) and its batch.
+
+    From its own seed ([seed, g]): the candidates' generator also draws the batch's control period.
+    """
+    cand_ss, batch_ss = np.random.SeedSequence([cfg.seed, g]).spawn(2)
+    rng = np.random.default_rng(cand_ss)
+    z = rng.standard_normal((cfg.population - 1, n_params))
+    pf = float(np.exp(rng.uniform(np.log(dist.period_factor[0]), np.log(dist.period_factor[1]))))
+    return z, sample_batch(batch_ss, cfg.episodes, dist, cfg.legs, cfg.leg_ship_times, pf)
+
+
 def _summary(out: dict[str, np.ndarray], i: int) -> dict[str, float]:
     s = out["settling"][i]
     return {
@@ -166,15 +178,10 @@ def train_policy(
     while state["generation"] < cfg.generations:
         g = state["generation"]
         t0 = time.perf_counter()
-        ss = np.random.SeedSequence([cfg.seed, g])
-        cand_ss, batch_ss = ss.spawn(2)
-        rng = np.random.default_rng(cand_ss)
         mean = np.array(state["mean"])
         std = np.array(state["std"])
-        cands = mean + std * rng.standard_normal((cfg.population - 1, mean.size))
-        cands = clip_params(np.vstack([mean, cands]))
-        pf = float(np.exp(rng.uniform(np.log(dist.period_factor[0]), np.log(dist.period_factor[1]))))
-        batch = sample_batch(batch_ss, cfg.episodes, dist, cfg.legs, cfg.leg_ship_times, pf)
+        z, batch = generation_draws(cfg, dist, g, mean.size)
+        cands = clip_params(np.vstack([mean, mean + std * z]))
         res = rollout(cands, batch)
         order = np.argsort(res["score"], kind="stable")
         elite = cands[order[: cfg.elite]]

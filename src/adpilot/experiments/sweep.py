@@ -43,7 +43,7 @@ from .. import __version__
 from ..errors import ConfigError, RunAbortedError, short_repr
 from ..io import json_clean
 from ..metrics import LEG_METRIC_NAMES, leg_metrics
-from ..sim.plant import MAX_SEED
+from ..sim.plant import MAX_SEED, is_lost
 from ..sim.spec import SPEC_KEYS, RunSpec, apply_overrides
 from .store import RunStore, trace_to_bytes
 
@@ -416,7 +416,9 @@ def run_sweep(
 # summary
 # ---------------------------------------------------------------------------------------------
 
-SUMMARY_COLUMNS = ("point", "leg", "metric", "median", "p10", "p90", "n_valid", "n_runs", "n_failed", "n_diverged")
+SUMMARY_COLUMNS = (
+    "point", "leg", "metric", "median", "p10", "p90", "n_valid", "n_runs", "n_failed", "n_diverged", "n_lost"
+)  # fmt: skip
 
 
 def _stats(values: Sequence[float]) -> tuple[float, float, float, int]:
@@ -439,6 +441,7 @@ def summary_rows(plan: SweepPlan, stored: list[dict[str, Any]]) -> list[dict[str
         n_legs = max((len(r["legs"]) for r in runs), default=0)
         n_failed = sum(r["status"] == "failed" for r in runs)
         n_div = sum(r["status"] == "diverged" for r in runs)
+        n_lost = sum(is_lost(r) for r in runs)
         for leg in range(n_legs):
             for m in LEG_METRIC_NAMES:
                 vals = [r["legs"][leg][m] for r in runs if len(r["legs"]) > leg]
@@ -455,6 +458,7 @@ def summary_rows(plan: SweepPlan, stored: list[dict[str, Any]]) -> list[dict[str
                     n_runs=len(runs),
                     n_failed=n_failed,
                     n_diverged=n_div,
+                    n_lost=n_lost,
                 )
                 rows.append(row)
     return rows

@@ -42,6 +42,7 @@ __all__ = [
     "HIGH_SPEED_FROUDE",
     "LARGE_SHIP_LENGTH_M",
     "RUDDER_PRESETS",
+    "SCALE_MODEL_RUDDERS",
     "SMALL_CRAFT_LENGTH_M",
     "RudderLimits",
     "actuator_step",
@@ -114,7 +115,14 @@ RUDDER_PRESETS: dict[str, RudderLimits] = {
     "fast": RudderLimits.from_deg(35.0, 7.0, name="fast"),
     "solas": RudderLimits.from_deg(35.0, 2.32, name="solas"),
     "small-craft": RudderLimits.from_deg(35.0, 40.0, name="small-craft"),
+    # the full-scale KVLCC2's SOLAS gear Froude-scaled to SIMMAN's 7 m tank model (λ = 320/7):
+    # time scales with √λ, so the rate is 2.32 °/s × √(320/7) = 15.69 °/s (SIMMAN 2008 used 15.8 °/s)
+    "solas-l7": RudderLimits.from_deg(35.0, 2.32 * math.sqrt(320.0 / 7.0), name="solas-l7"),
 }
+
+#: Hulls that are Froude-scaled models of a full-scale ship run with that ship's rudder, scaled
+#: (:data:`RUDDER_PRESETS`), not with the rule of their own length.
+SCALE_MODEL_RUDDERS: dict[str, str] = {"kvlcc2-mmg-l7": "solas-l7"}
 
 #: Hulls at or above this Froude number U/√(gL) take the ``small-craft`` rudder (high-speed craft).
 HIGH_SPEED_FROUDE = 0.4
@@ -125,8 +133,14 @@ SMALL_CRAFT_LENGTH_M = 24.0
 LARGE_SHIP_LENGTH_M = 200.0
 
 
-def rudder_for_ship(length_m: float, speed_mps: float = 0.0) -> str:
-    """The rudder preset that fits a hull of ``length_m`` sailing at ``speed_mps`` (the module docstring's rule)."""
+def rudder_for_ship(length_m: float, speed_mps: float = 0.0, name: str | None = None) -> str:
+    """The rudder preset that fits a hull of ``length_m`` sailing at ``speed_mps`` (the module docstring's rule).
+
+    A hull ``name`` of :data:`SCALE_MODEL_RUDDERS` (a scale model) gets its full-scale ship's rudder,
+    Froude-scaled, whatever its length.
+    """
+    if name in SCALE_MODEL_RUDDERS:
+        return SCALE_MODEL_RUDDERS[name]
     if length_m < SMALL_CRAFT_LENGTH_M or speed_mps / math.sqrt(9.81 * length_m) >= HIGH_SPEED_FROUDE:
         return "small-craft"
     if length_m >= LARGE_SHIP_LENGTH_M:

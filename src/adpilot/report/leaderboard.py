@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_text, write_csv
+from ..sim.plant import is_lost
 from .figures import plot_heatmap, plot_tradeoff
 
 __all__ = ["LEADERBOARD_COLUMNS", "cell_rows", "controller_lines", "sea_lines", "write_leaderboard"]
@@ -60,6 +61,8 @@ LEADERBOARD_COLUMNS = (
     "runs_failed",
     "runs_diverged",
     "runs_controller_failure",
+    "runs_lost",
+    "runs_below_bound",
     "size_class",
     "sea",
     "heading_rms_deg_median",
@@ -105,6 +108,15 @@ def _run_metrics(run: dict[str, Any], bound_sum: float, keeping: bool = False) -
     }
 
 
+def _first_leg_settling(run: dict[str, Any]) -> float:
+    """The first leg's settling time [s] of a stored run (∞ if it did not end normally or never settled)."""
+    legs = run.get("legs") or []
+    if run.get("status") != "ok" or not legs:
+        return math.inf
+    v = legs[0]["settling_time_s"]
+    return v if v is not None and math.isfinite(v) else math.inf
+
+
 def _median(x: list[float]) -> float:
     v = np.array([a for a in x if not math.isnan(a)], dtype=float)
     return float(np.median(v)) if v.size else math.nan
@@ -147,7 +159,19 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
         n_failed = sum(r.get("status") == "failed" for r in mine)
         n_div = sum(r.get("status") == "diverged" for r in mine)
         n_cf = sum(any(str(e).startswith("controller-failure") for e in r.get("events", [])) for r in mine)
+        n_lost = sum(is_lost(r) for r in mine)
         hull = getattr(cell, "hull", None)
+        # a run whose first leg settles faster than that leg's bound (by more than the bound's grid
+        # step, the sampled problem's resolution) means a wrong bound: counted, and a test holds it at
+        # 0. The first leg only: it starts where the bound starts (at rest on the initial course); a
+        # river's later legs start where the previous one ended (in its band, perhaps still turning),
+        # which the from-rest bound does not cover. Not on a sea cell: its course change is divided by
+        # the calm bound, which is no bound there.
+        n_below = 0
+        if not keeping and not getattr(cell, "sea", None):
+            b0 = bounds[f"{cell.ship}:{cell.bound_steps_deg()[0]:g}"]
+            res = cell.bound_resolution_s() / len(cell.bound_steps_deg())
+            n_below = sum(_first_leg_settling(r) < b0 - res for r in mine)
         rows.append(
             {
                 "controller": p["controller"],
@@ -171,6 +195,8 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
                 "runs_failed": n_failed,
                 "runs_diverged": n_div,
                 "runs_controller_failure": n_cf,
+                "runs_lost": n_lost,
+                "runs_below_bound": n_below,
                 "size_class": hull.size_class if hull is not None else "",
                 "sea": getattr(cell, "sea", None) or "",
                 "heading_rms_deg_median": hrms,
@@ -210,6 +236,8 @@ def controller_lines(rows: list[dict[str, Any]], size_class: str | None = None) 
                 "runs_failed": sum(r.get("runs_failed", 0) for r in mine),
                 "runs_diverged": sum(r.get("runs_diverged", 0) for r in mine),
                 "runs_controller_failure": sum(r.get("runs_controller_failure", 0) for r in mine),
+                "runs_lost": sum(r.get("runs_lost", 0) for r in mine),
+                "runs_below_bound": sum(r.get("runs_below_bound", 0) for r in mine),
             }
         )
     return sorted(out, key=lambda d: d["geomean_ratio"])
@@ -239,6 +267,7 @@ def sea_lines(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "runs_failed": sum(r.get("runs_failed", 0) for r in mine),
                 "runs_diverged": sum(r.get("runs_diverged", 0) for r in mine),
                 "runs_controller_failure": sum(r.get("runs_controller_failure", 0) for r in mine),
+                "runs_lost": sum(r.get("runs_lost", 0) for r in mine),
             }
             for k in KEEPING:
                 line[k] = _median([r[f"{k}_median"] for r in keep])

@@ -1033,12 +1033,49 @@ def _tanh_arith(y):
     return t if y >= 0.0 else -t
 
 
-@numba.njit(cache=True, nogil=True, error_model="numpy", fastmath={"reassoc", "nsz", "contract"})
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _dot4(x, y, n):
+    """Σ x[s]·y[s] over s < n in four interleaved partial sums, added in a fixed order.
+
+    The order of the additions is fixed by the code, not by the CPU's vector width (no fastmath
+    reassociation), so the sum is bit-identical on any x86 CPU; the four independent chains still
+    let the compiler use the vector units.
+    """
+    a0 = a1 = a2 = a3 = 0.0
+    m = n - n % 4
+    for s in range(0, m, 4):
+        a0 += x[s] * y[s]
+        a1 += x[s + 1] * y[s + 1]
+        a2 += x[s + 2] * y[s + 2]
+        a3 += x[s + 3] * y[s + 3]
+    for s in range(m, n):
+        a0 += x[s] * y[s]
+    return (a0 + a1) + (a2 + a3)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _sum4(x, n):
+    """Σ x[s] over s < n, in the fixed order of :func:`_dot4`."""
+    a0 = a1 = a2 = a3 = 0.0
+    m = n - n % 4
+    for s in range(0, m, 4):
+        a0 += x[s]
+        a1 += x[s + 1]
+        a2 += x[s + 2]
+        a3 += x[s + 3]
+    for s in range(m, n):
+        a0 += x[s]
+    return (a0 + a1) + (a2 + a3)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def warm_start_kernel(W, b, sizes, bias, xs, targets, iterations, lr):
     """Fit the packed bipolar MLP (W, b) to ``targets`` on ``xs`` in place; return the final RMS error.
 
     Samples are the innermost loop (unit-major arrays) and tanh is :func:`_tanh_arith`, so the
-    passes vectorise; sums may be reassociated. Agrees with the readable NumPy fit to ~1e-12.
+    passes vectorise; the sums over samples are :func:`_dot4` / :func:`_sum4`, whose order is fixed
+    (no fastmath), so the fit is bit-identical whatever the CPU's vector width. Agrees with the
+    readable NumPy fit to ~1e-12.
     """
     nl = sizes.shape[0] - 1
     n = xs.shape[0]
@@ -1077,9 +1114,8 @@ def warm_start_kernel(W, b, sizes, bias, xs, targets, iterations, lr):
         sq = 0.0
         for o in range(nout):
             for s in range(n):
-                d = acts[nl, o, s] - targets[s, o]
-                delta[o, s] = d
-                sq += d * d
+                delta[o, s] = acts[nl, o, s] - targets[s, o]
+            sq += _dot4(delta[o], delta[o], n)
         rms = math.sqrt(sq / n)
         for i in range(nl - 1, -1, -1):
             nin = sizes[i]
@@ -1090,16 +1126,9 @@ def warm_start_kernel(W, b, sizes, bias, xs, targets, iterations, lr):
                     delta[o, s] = delta[o, s] * 0.5 * (1.0 - a[s] * a[s])
             for o in range(no):
                 for j in range(nin):
-                    acc = 0.0
-                    a = acts[i, j]
-                    for s in range(n):
-                        acc += delta[o, s] * a[s]
-                    gW[i, o, j] = acc
+                    gW[i, o, j] = _dot4(delta[o], acts[i, j], n)
                 if bias:
-                    acc = 0.0
-                    for s in range(n):
-                        acc += delta[o, s]
-                    gb[i, o] = acc
+                    gb[i, o] = _sum4(delta[o], n)
             if i > 0:
                 for j in range(nin):
                     for s in range(n):

@@ -348,6 +348,7 @@ def simulate_compiled(
         diagnostics,
         events,
         "compiled",
+        hull=(ship.particulars.length_m, ship.particulars.speed_mps),
     )
 
 

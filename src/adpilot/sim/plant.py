@@ -26,6 +26,8 @@ from .scenarios import Scenario
 __all__ = [
     "DT_RANGE_S",
     "INTEGRATORS",
+    "LOST_AT_END_RAD",
+    "LOST_AT_END_RATE_PRIME",
     "LOST_HEADING_RAD",
     "MAX_SEED",
     "MAX_STEPS",
@@ -37,7 +39,9 @@ __all__ = [
     "check_run_size",
     "check_seed",
     "discretise",
+    "end_event",
     "failure_event",
+    "is_lost",
     "leg_target",
     "range_code",
     "setpoint_schedule",
@@ -222,6 +226,67 @@ def stop_event(code: int, t: float, psi: float, target: float, r: float, r_limit
         f"diverged at t = {t:.3f} s: yaw rate {math.degrees(abs(r)):.4g} °/s beyond any hull's reach (limit "
         f"{math.degrees(r_limit):.4g} °/s, r' = {MAX_YAW_RATE_PRIME:g}), {OUT_OF_RANGE}"
     )
+
+
+#: A run that *ends* this far [rad] from its last leg's set-point is lost (:func:`end_event`): half a
+#: turn, further than any settling or overshooting run is at the end of its window.
+LOST_AT_END_RAD = math.pi
+#: A run that ends turning away from its set-point faster than this nondimensional yaw rate
+#: r' = |r| L/U is lost (:func:`end_event`): r' = 1 is a turning diameter of two ship lengths, tighter
+#: than a real ship's hard-over turn (tactical diameters are about 2.5–5 L); a run that settles ends
+#: with r ≈ 0 and one still converging turns towards its set-point.
+LOST_AT_END_RATE_PRIME = 1.0
+
+
+def end_event(
+    states: np.ndarray, reference: np.ndarray, legs, dt: float, length_m: float, speed_mps: float
+) -> str | None:
+    """The "lost" event of a run that ends running away from its set-point, or None (both engines).
+
+    At the last sample: the heading more than :data:`LOST_AT_END_RAD` (180°) from the last leg's
+    set-point (on the unwrapped axis nearest the heading where the leg began, as the engines' range
+    check takes it), or turning away from it at r' > :data:`LOST_AT_END_RATE_PRIME`. Such a run ends
+    as diverged, with this reason; the text begins with "diverged" so that every count of diverged
+    runs counts it, and contains "lost" so that summaries count it on its own.
+    """
+    n = states.shape[0] - 1
+    if n < 1 or not legs:
+        return None
+    psi, r = float(states[n, 2]), float(states[n, 1])
+    if not (math.isfinite(psi) and math.isfinite(r)):
+        return None  # a non-finite state has its own event
+    k0 = min(n, max(0, round(float(legs[-1][0]) / dt)))
+    psi0 = float(states[k0, 2])
+    if not math.isfinite(psi0):
+        return None
+    target = leg_target(psi0, float(reference[n]))
+    err = target - psi
+    t = n * dt
+    if abs(err) > LOST_AT_END_RAD:
+        return (
+            f"diverged at t = {t:.3f} s (the run's end): lost, the heading {math.degrees(abs(err)):.0f}° from its "
+            f"set-point (limit {math.degrees(LOST_AT_END_RAD):.0f}°), turning at {math.degrees(r):.4g} °/s"
+        )
+    rp = abs(r) * length_m / speed_mps
+    if r * err < 0.0 and rp > LOST_AT_END_RATE_PRIME:
+        return (
+            f"diverged at t = {t:.3f} s (the run's end): lost, turning away from its set-point at "
+            f"{math.degrees(abs(r)):.4g} °/s (r' = {rp:.3g}, limit {LOST_AT_END_RATE_PRIME:g}), "
+            f"{math.degrees(abs(err)):.0f}° from it"
+        )
+    return None
+
+
+def is_lost(run: dict) -> bool:
+    """True for a stored run (a mapping with ``status`` and ``reason`` or ``events``) that lost its heading.
+
+    Lost during the run (a full turn from the set-point, :func:`stop_event`) or at its end
+    (:func:`end_event`); such a run is also diverged.
+    """
+    if run.get("status") != "diverged":
+        return False
+    texts = [str(run.get("reason", "")), *(str(e) for e in run.get("events", []) or [])]
+    return any("lost" in t for t in texts)
 
 
 #: What the engines do when a controller returns a non-finite command.

@@ -235,4 +235,5 @@ def simulate(
         {k: np.asarray(v, dtype=float) for k, v in diag.items()},
         events,
         engine,
+        hull=(ship.particulars.length_m, ship.particulars.speed_mps),
     )

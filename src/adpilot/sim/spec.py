@@ -252,6 +252,24 @@ def _check_scaled(dt: float, ctrl: dict[str, Any], factor: float) -> None:
 # ---------------------------------------------------------------------------------------------
 
 
+def _given_factor(run: Any, ship: Any) -> float | None:
+    """The time-scale factor of a mapping :meth:`RunSpec.to_dict` wrote for a ship-time spec (or None).
+
+    Its numbers are already rescaled; the ``run`` table says so. The factor is kept (so that the
+    round trip gives the same spec and :meth:`RunSpec.key`) when it is the ship's own; a ``run``
+    table that does not match the ship (the ship was edited) is informational only, as before.
+    """
+    if not isinstance(run, dict) or run.get("time_scale") != "ship":
+        return None
+    f = run.get("time_scale_factor")
+    if isinstance(f, bool) or not isinstance(f, (int, float)) or not math.isfinite(f) or f <= 0:
+        return None
+    from ..plant.ship.timescale import time_scale_factor
+
+    own = time_scale_factor(_model(ship))
+    return float(f) if abs(float(f) - own) <= 1e-12 * own else None
+
+
 @dataclass(frozen=True)
 class RunSpec:
     """One run, validated (see module docstring). Build with :meth:`create` or :meth:`from_dict`.
@@ -399,6 +417,8 @@ class RunSpec:
             dt = float(dt) * factor
             _check_scaled(dt, ctrl, factor)
             dist = time_scaled_noise(dist, _model(ship).particulars)
+        elif isinstance(data, dict):
+            factor = _given_factor(data.get("run"), ship)
         return cls(
             controller_json=_json(ctrl),
             scenario=scenario,

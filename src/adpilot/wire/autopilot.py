@@ -482,6 +482,7 @@ def status_line(ap: Autopilot, bus) -> str:
     drops = {k: v for k, v in (ap.counters + bus.counters).items() if k in nmea.REJECT_REASONS or k == "dropped-out"}
     return (
         f"autopilot {'ENGAGED' if ap.engaged else 'standby'}{' ALARM' if ap.alarmed else ''}: heading {h}, "
-        f"target {t}, order {math.degrees(ap.last_order):+.1f}°, {ap.orders} orders, links {bus.connected}, "
+        f"target {t}, order {math.degrees(nmea.to_wire_rudder(ap.last_order, ap.cfg.rudder_sign)):+.1f}° "
+        f"(starboard +, as on the wire), {ap.orders} orders, links {bus.connected}, "
         f"dropped {json.dumps(drops, sort_keys=True)}"
     )

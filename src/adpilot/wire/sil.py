@@ -190,6 +190,7 @@ class SilShip:
         else:
             self.current = (0.0, 0.0)
         self.speed_nominal = float(model.particulars.speed_mps)
+        self._hull = (float(model.particulars.length_m), float(model.particulars.speed_mps))
         self.psi_lim, self.r_lim = state_limits(model.particulars.length_m, model.particulars.speed_mps)
         self._flagged = False
         self.stopped = False
@@ -428,7 +429,9 @@ class SilShip:
             diag["wave_yaw"] = np.asarray(ep.wave_yaw[: n_run + 1])
         if self._n_fail:
             events.insert(0, f"{self._fail} (in {self._n_fail} control periods)")
-        return build_result(X, ref, cmd, app, self.dt, scenario, self.spec.seed, cfg, diag, events, "sil")
+        return build_result(
+            X, ref, cmd, app, self.dt, scenario, self.spec.seed, cfg, diag, events, "sil", hull=self._hull
+        )
 
 
 def run_sil(
@@ -536,7 +539,8 @@ def run_sil(
             psi, _ = ship.compass()
             status(
                 f"sil t = {ship.t:.1f} s: heading {math.degrees(psi) % 360:.1f}°, target "
-                f"{math.degrees(ship.target) % 360:.1f}°, rudder {math.degrees(ship.ep.applied):+.1f}°, "
+                f"{math.degrees(ship.target) % 360:.1f}°, "
+                f"rudder {math.degrees(nmea.to_wire_rudder(ship.ep.applied, ship.rudder_sign)):+.1f}° (starboard +), "
                 f"{bus.connected} links, {ship.orders_received} orders"
             )
         # integrate toward the next instant, following the wall clock, taking lines as they come
