@@ -84,7 +84,7 @@ def test_mpc_is_deterministic_and_mirror_symmetric_without_noise():
 
 def test_adaptive_mpc_learns_a_slower_ship():
     # from the paper ship's model, on the 0.5×-speed ship: the identified model approaches the true one
-    spec = RunSpec.create("mpc-adaptive", scenario=T90, ship="slow", rudder="fast", dt_s=0.05, seed=1)
+    spec = RunSpec.create("mpc-adaptive-state", scenario=T90, ship="slow", rudder="fast", dt_s=0.05, seed=1)
     c = spec.build_controller()
     from adpilot.sim.reference import simulate
 
@@ -116,3 +116,54 @@ def test_config_round_trips():
     again = RunSpec.from_dict(spec.to_dict())
     assert again.key() == spec.key()
     assert MPCConfig(blocks=(1, 2, 3)).blocks == (1, 2, 3)
+
+
+def test_the_adaptive_mpc_identifies_the_ship_as_learned_does():
+    """mpc-adaptive's estimator is the learned policy's: fed the same periods, the same estimate bit for bit."""
+    import numpy as np
+
+    from adpilot.control.base import Observation
+    from adpilot.control.registry import CONTROLLER_PRESETS
+    from adpilot.sim import RunSpec
+
+    spec = RunSpec.create("mpc-adaptive", ship="kvlcc2", rudder="solas", time_scale="ship")
+    mpc = spec.build_controller()
+    learned = RunSpec.create("learned", ship="kvlcc2", rudder="solas", time_scale="ship").build_controller()
+    assert mpc.cfg.estimator == "nomoto"
+    assert mpc.cfg.estimator_params == tuple(CONTROLLER_PRESETS["learned"][1]["params"])
+    assert mpc.estimator.tau_s == learned.tau_s
+    h = mpc.context.control_period_s
+    learned.context = type(learned.context)(h, *(getattr(learned.context, k) for k in (
+        "rudder_sign", "max_rudder_rad", "max_rudder_rate_radps")))  # fmt: skip
+    rng = np.random.default_rng(3)
+    r = 0.0
+    for k in range(400):
+        r1 = r + 1e-4 * rng.normal()
+        rudder = 0.5 * np.sin(0.01 * k)
+        prev = Observation(k * h, 0.0, r, 0.0, 0.0, 0.0, 0.0, 0.0)
+        obs = Observation((k + 1) * h, 0.0, r1, 0.0, 0.0, 0.0, 0.0, 0.0)
+        mpc.learn(prev, rudder, 0.0, obs)
+        learned.learn(prev, rudder, 0.0, obs)
+        r = r1
+    assert np.array_equal(mpc.estimator.theta, learned.theta) and np.array_equal(mpc.estimator.P, learned.P)
+    assert not np.array_equal(learned.theta, RunSpec.create("learned", ship="kvlcc2").build_controller().theta)
+
+
+def test_the_nomoto_model_discretisation_matches_a_fine_simulation():
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    from adpilot.control.mpc import nomoto_foh_model
+
+    a, b, c, tf, k, T = 0.003, 0.02, 1e-4, 4.0, -1 / 0.61, 2.0
+    F, G = nomoto_foh_model(a, b, c, tf, k, T)
+    z0, du = np.array([0.01, 0.2, 0.1, 0.05, 1.0]), 0.03
+
+    def f(t, z):
+        delta = z[3] + du * t / T
+        return [a * z[2] - b * z[0] + c, z[0], (k * delta - z[2]) / tf, 0.0, 0.0]
+
+    sol = solve_ivp(f, (0, T), z0, rtol=1e-12, atol=1e-14)
+    want = sol.y[:, -1].copy()
+    want[3] += du
+    np.testing.assert_allclose(F @ z0 + G * du, want, rtol=1e-9, atol=1e-13)

@@ -80,6 +80,7 @@ __all__ = [
     "PARAM_NAMES",
     "LearnedConfig",
     "LearnedController",
+    "NomotoEstimator",
     "braking_distance",
     "lag_step",
     "load_policy_file",
@@ -321,6 +322,72 @@ def rls_step(
 def physical_estimate(theta: np.ndarray, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(α [rad/s²], β [1/s], c [rad/s²]) of the prime estimate θ for ship time ``tau_s``."""
     return theta[..., 0] / (tau_s * tau_s), theta[..., 1] / tau_s, theta[..., 2] / (tau_s * tau_s)
+
+
+class NomotoEstimator:
+    """The adaptation module alone: the online first-order Nomoto estimate of :class:`LearnedController`.
+
+    The same pure functions (:func:`rls_init`, :func:`lag_step`, :func:`rls_step`,
+    :func:`physical_estimate`) in the same order as the controller's ``learn``, so that another
+    controller (the adaptive MPC) identifies the ship exactly as ``learned`` does; a test pins the
+    two estimates to each other over a run.
+
+    Parameters
+    ----------
+    params : array (11,)
+        The learned coefficients (:data:`PARAM_NAMES`); the estimator uses the priors, the
+        forgetting time, the prior's variance and the lag (indices 5–9).
+    tau_s : float
+        Ship time L/U [s].
+    rudder_sign, max_rudder_rad : float
+        The effort is u = rudder_sign·δ/δ_max.
+    """
+
+    def __init__(self, params, tau_s: float, rudder_sign: float, max_rudder_rad: float) -> None:
+        self._p = np.asarray(params, dtype=float)
+        self.tau_s = float(tau_s)
+        self.rudder_sign = float(rudder_sign)
+        self.dmax = UNLIMITED_SCALE_RAD if math.isinf(max_rudder_rad) else float(max_rudder_rad)
+        self.reset()
+
+    def reset(self) -> None:
+        """The prior estimate; the rudder midships."""
+        self.theta, self.P = rls_init(self._p)
+        self.begin_episode()
+
+    def begin_episode(self) -> None:
+        """The rudder midships and the lag's state at 0 (the estimate is kept)."""
+        self.u_now = 0.0
+        self.uf = 0.0
+
+    @property
+    def lag_s(self) -> float:
+        """T_f [s], the lag of the effort in the regression."""
+        return float(self.tau_s * math.exp(self._p[9]))
+
+    def update(self, r0: float, r1: float, applied_rudder: float, h: float, learning: bool = True) -> None:
+        """One control period of ``h`` [s]: the yaw rate went r0 → r1 [rad/s], the rudder ended at applied_rudder."""
+        u_end = self.rudder_sign * applied_rudder / self.dmax if math.isfinite(applied_rudder) else self.u_now
+        u_mean = 0.5 * (self.u_now + u_end)
+        self.u_now = u_end
+        uf0 = self.uf
+        self.uf = float(
+            lag_step(np.float64(uf0), np.float64(u_mean), np.float64(h), np.float64(self.tau_s), self._p[9])
+        )
+        u_reg = 0.5 * (uf0 + self.uf)
+        if not learning or not (math.isfinite(r0) and math.isfinite(r1)):
+            return
+        th, P = rls_step(
+            self.theta, self.P, np.float64(u_reg), np.float64(r0), np.float64(r1), np.float64(h),
+            np.float64(self.tau_s), self._p[7],
+        )  # fmt: skip
+        if np.all(np.isfinite(th)) and np.all(np.isfinite(P)):
+            self.theta, self.P = th, P
+
+    def physical(self) -> tuple[float, float, float]:
+        """(α [rad/s² per unit effort], β [1/s], c [rad/s²]) now."""
+        a, b, c = physical_estimate(self.theta, np.float64(self.tau_s))
+        return float(a), float(b), float(c)
 
 
 # ---------------------------------------------------------------------------------------------

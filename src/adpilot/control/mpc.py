@@ -61,6 +61,7 @@ __all__ = [
     "default_blocks",
     "foh_model",
     "model_from_theta",
+    "nomoto_foh_model",
     "rls_update",
     "theta_from_model",
 ]
@@ -146,6 +147,15 @@ class MPCConfig:
         On a hull with one-sided linearisations (a nonlinear hull whose forces have a kink at zero
         drift, as the MMG rudder's flow straightening), predict each leg with the one on the side
         the leg turns to (default true; no effect on a smooth model).
+    estimator : {"state", "nomoto"}
+        With ``adaptive``: ``"state"`` identifies the 12 coefficients of the sampled 3-state model
+        (module docstring), starting from ``model``; ``"nomoto"`` predicts with the first-order
+        Nomoto model with the effort's lag that the ``learned`` policy identifies online
+        (:class:`~adpilot.control.learned.NomotoEstimator`, the same functions and coefficients),
+        starting from its prior in prime units: it needs only the ship's length and speed.
+    estimator_params : tuple of float
+        ``"nomoto"``: the learned coefficients whose estimator is used (empty: the shipped
+        ``learned`` policy's, filled in when the controller is built).
     """
 
     name: str = "mpc"
@@ -167,6 +177,9 @@ class MPCConfig:
     overshoot_penalty: float = 1000.0
     weight_rudder_rate_linearised: float = 0.15
     sided: bool = True
+    estimator: str = "state"
+    estimator_params: tuple[float, ...] = ()
+    estimator_prior: str = "learned"
 
     def __post_init__(self) -> None:
         check_in_range("controller.horizon_s", self.horizon_s, 1.0, 3600.0)
@@ -192,6 +205,16 @@ class MPCConfig:
             raise ConfigError("controller.blocks", f"{len(self.blocks)} blocks", "at most 1000")
         for i, b in enumerate(self.blocks):
             check_int(f"controller.blocks[{i}]", b, 1, 100_000)
+        if self.estimator_prior not in ("learned", "model"):
+            raise ConfigError("controller.estimator_prior", self.estimator_prior, "must be 'learned' or 'model'")
+        if self.estimator not in ("state", "nomoto"):
+            raise ConfigError("controller.estimator", self.estimator, "must be 'state' or 'nomoto'")
+        if self.estimator_params:
+            from .learned import check_params
+
+            object.__setattr__(
+                self, "estimator_params", check_params(self.estimator_params, "controller.estimator_params")
+            )
 
 
 def foh_model(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
@@ -211,6 +234,23 @@ def foh_model(A: np.ndarray, B: np.ndarray, T: float) -> tuple[np.ndarray, np.nd
     G[:3] = E[:3, 4]
     G[3] = 1.0
     return F, G
+
+
+def nomoto_foh_model(
+    alpha: float, beta: float, c: float, lag_s: float, effort_per_rad: float, T: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation over T of the identified first-order Nomoto model with the effort's lag.
+
+    State z = [r, ψ, ũ, δ, 1]: ṙ = α ũ − β r + c, ψ̇ = r, ũ̇ = (k δ − ũ)/T_f (k = ``effort_per_rad`` =
+    rudder_sign/δ_max), δ ramping linearly by Δ over the period; returns ``(F, G)`` with z⁺ = F z + G Δ.
+    """
+    M = np.zeros((6, 6))
+    M[0, 0], M[0, 2], M[0, 4] = -beta, alpha, c
+    M[1, 0] = 1.0
+    M[2, 2], M[2, 3] = -1.0 / lag_s, effort_per_rad / lag_s
+    M[3, 5] = 1.0 / T
+    E = expm(M * T)
+    return E[:5, :5].copy(), E[:5, 5].copy()
 
 
 #: Units of the RLS regressor [v, r, δ, Δ] (m/s, rad/s, rad, rad): they make every column O(1).
@@ -397,8 +437,21 @@ class MPCController(Controller):
         B: np.ndarray,
         sided: tuple | None = None,
         linearised: bool = False,
+        ship_time_s: float = math.nan,
     ) -> None:
         super().__init__(context)
+        self._nomoto = config.adaptive and config.estimator == "nomoto"
+        if self._nomoto:
+            from .learned import NomotoEstimator
+
+            if not config.estimator_params:
+                raise ConfigError("controller.estimator_params", "()", "the nomoto estimator needs its coefficients")
+            if not (math.isfinite(ship_time_s) and ship_time_s > 0.0):
+                raise ConfigError("ship", ship_time_s, "the nomoto estimator needs a ship time L/U > 0 s")
+            self.estimator = NomotoEstimator(
+                config.estimator_params, ship_time_s, context.rudder_sign, context.max_rudder_rad
+            )
+            linearised = False  # it predicts with its own identified model, not a linearisation
         #: True when (A, B) is a nonlinear hull's linearisation: the QP then uses weight_rudder_rate_linearised
         self.linearised = bool(linearised)
         self._qp_cfg = (
@@ -413,12 +466,18 @@ class MPCController(Controller):
         T = context.control_period_s
         n_periods = max(1, round(config.horizon_s / T))
         self.blocks = tuple(config.blocks) if config.blocks else default_blocks(n_periods)
-        self.theta0 = theta_from_model(*foh_model(self.A, self.B, T)) if config.adaptive else None
+        self.theta0 = theta_from_model(*foh_model(self.A, self.B, T)) if config.adaptive and not self._nomoto else None
         self._qp: _QP | None = None
         self.reset()
 
     # --- model -----------------------------------------------------------------------------------
     def _model(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        if self._nomoto:
+            est = self.estimator
+            a, b, c = est.physical()
+            T = self.context.control_period_s
+            F, G = nomoto_foh_model(a, b, c, est.lag_s, est.rudder_sign / est.dmax, T)
+            return F, G, (np.eye(5)[1], np.eye(5)[0])
         if self.cfg.adaptive:
             F, G = model_from_theta(self.theta)
         elif self.sided_models is not None and self._turn != 0.0:
@@ -428,6 +487,17 @@ class MPCController(Controller):
         return F, G, (np.eye(4)[2], np.eye(4)[1])
 
     def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
+        if self._nomoto:
+            self.estimator.reset()
+            if self.cfg.estimator_prior == "model":  # start from the prediction model's first-order Nomoto fit
+                from ..plant.ship.model import nomoto_from_state_space
+
+                n = nomoto_from_state_space(self.A, self.B)
+                T1 = n.T1 + n.T2 - n.T3
+                est = self.estimator
+                tau = est.tau_s
+                alpha = n.K * est.rudder_sign * est.dmax / T1
+                est.theta = np.array([alpha * tau * tau, tau / T1, 0.0])
         self.theta = None if self.theta0 is None else self.theta0.copy()
         c = self.cfg
         self.P = None if self.theta0 is None else np.diag([c.rls_state_covariance] * 2 + [c.rls_covariance] * 2)
@@ -435,6 +505,8 @@ class MPCController(Controller):
         self.begin_episode()
 
     def begin_episode(self, rng=None) -> None:  # noqa: D102
+        if self._nomoto:
+            self.estimator.begin_episode()
         self.failure = None
         #: solver statuses of this episode's QPs (``max-iterations`` still applies the last iterate)
         self.qp_status_counts: dict[str, int] = {}
@@ -465,7 +537,14 @@ class MPCController(Controller):
 
     def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
         # the rudder has moved from self._delta to applied_rudder over the period just ended
-        if self.cfg.adaptive:
+        if self._nomoto:
+            self.estimator.update(prev_obs.yaw_rate, obs.yaw_rate, applied_rudder, self.context.control_period_s)
+            self._since_update += 1
+            if self._qp is not None and self._since_update >= self.cfg.update_every:
+                F, G, _ = self._model()
+                self._qp.update_model(F, G)
+                self._since_update = 0
+        elif self.cfg.adaptive:
             phi = np.array([prev_obs.sway, prev_obs.yaw_rate, self._delta, applied_rudder - self._delta]) / PHI_SCALE
             y = np.array([obs.sway, obs.yaw_rate, wrap_angle(obs.heading - prev_obs.heading)])
             c = self.cfg
@@ -481,7 +560,10 @@ class MPCController(Controller):
     def act(self, obs: Observation) -> float:  # noqa: D102
         qp = self._ensure_qp()
         psi_err = -obs.error  # ψ − ψ_ref, wrapped
-        z0 = np.array([obs.sway, obs.yaw_rate, psi_err, self._delta])
+        if self._nomoto:
+            z0 = np.array([obs.yaw_rate, psi_err, self.estimator.uf, self._delta, 1.0])
+        else:
+            z0 = np.array([obs.sway, obs.yaw_rate, psi_err, self._delta])
         if self._ref is None or obs.reference != self._ref:  # a new leg: its step sets the overshoot limit
             self._ref = obs.reference
             step = obs.error
@@ -507,17 +589,27 @@ class MPCController(Controller):
     def config(self) -> dict:  # noqa: D102
         d = asdict(self.cfg)
         d["blocks"] = list(self.cfg.blocks)
+        if self.cfg.estimator == "state":  # the default: not written (the tables of earlier runs unchanged)
+            del d["estimator"], d["estimator_params"], d["estimator_prior"]
+        else:
+            d["estimator_params"] = list(self.cfg.estimator_params)
         d["type"] = "mpc"
         d["control_period_s"] = self.context.control_period_s
         return d
 
     def state_dict(self) -> dict[str, np.ndarray]:  # noqa: D102
+        if self._nomoto:
+            return {"theta": self.estimator.theta.copy(), "P": self.estimator.P.copy()}
         if self.theta is None:
             return {}
         return {"theta": self.theta.copy(), "P": self.P.copy()}
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:  # noqa: D102
-        if self.cfg.adaptive and "theta" in state:
+        if self._nomoto and "theta" in state:
+            self.estimator.theta = np.asarray(state["theta"], dtype=float).copy()
+            self.estimator.P = np.asarray(state["P"], dtype=float).copy()
+            self._qp = None
+        elif self.cfg.adaptive and "theta" in state:
             self.theta = np.asarray(state["theta"], dtype=float).copy()
             self.P = np.asarray(state["P"], dtype=float).copy()
             self._qp = None

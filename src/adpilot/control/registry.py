@@ -242,7 +242,16 @@ def _build_mpc(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> 
     from ..config import config_from_mapping
     from .mpc import MPCConfig, MPCController
 
+    params = dict(params)
+    if isinstance(params.get("estimator_params"), list):
+        params["estimator_params"] = tuple(params["estimator_params"])
     cfg = config_from_mapping(MPCConfig, params, "controller")
+    if cfg.adaptive and cfg.estimator == "nomoto" and not cfg.estimator_params:
+        from dataclasses import replace
+
+        if "learned" not in CONTROLLER_PRESETS:
+            raise ConfigError("controller.estimator_params", "()", "no shipped learned policy to take them from")
+        cfg = replace(cfg, estimator_params=tuple(CONTROLLER_PRESETS["learned"][1]["params"]))
     if cfg.model == "known":
         model = ship
     elif cfg.model == "nominal-scaled":
@@ -260,6 +269,7 @@ def _build_mpc(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> 
         model.B,
         sided=getattr(model, "sided", None) if known else None,
         linearised=known and getattr(model, "source", "clarke") != "clarke",
+        ship_time_s=ship.particulars.length_m / ship.particulars.speed_mps,
     )
 
 
@@ -385,7 +395,14 @@ CONTROLLER_PRESETS.update(
         "pid-nomoto": ("pid-nomoto", {"name": "pid-nomoto"}, 0.05),
         "mpc": ("mpc", {"name": "mpc", "model": "known"}, 0.5),
         "mpc-nominal": ("mpc", {"name": "mpc-nominal", "model": "nominal"}, 0.5),
-        "mpc-adaptive": ("mpc", {"name": "mpc-adaptive", "model": "nominal", "adaptive": True}, 0.5),
+        # identifies the ship as `learned` does (the first-order Nomoto estimate in prime units)
+        "mpc-adaptive": (
+            "mpc",
+            {"name": "mpc-adaptive", "model": "nominal", "adaptive": True, "estimator": "nomoto"},
+            0.5,
+        ),
+        # the earlier adaptive MPC: the 12 coefficients of the sampled 3-state model, from the nominal ship
+        "mpc-adaptive-state": ("mpc", {"name": "mpc-adaptive-state", "model": "nominal", "adaptive": True}, 0.5),
     }
 )
 
