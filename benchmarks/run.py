@@ -622,22 +622,34 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fast", action="store_true", help="smaller sizes (a smoke run of the benchmarks)")
     ap.add_argument("--full-benchmark", action="store_true", help="also time the full adpilot benchmark (~9 min)")
+    families = ("episode", "mmg", "sea", "wire", "training", "batch", "process", "memory", "dask", "reproduce",
+                "mpc", "benchmark")  # fmt: skip
+    ap.add_argument("--only", help=f"comma-separated row families to run (default all): {','.join(families)}")
     a = ap.parse_args()
+    only = set(families) if a.only is None else {x.strip() for x in a.only.split(",")}
+    if not only <= set(families):
+        ap.exit(2, f"--only = {a.only!r}: unknown family {sorted(only - set(families))}; allowed: {list(families)}\n")
     print(f"adpilot benchmarks on {os.cpu_count()} core(s); this takes a few minutes", file=sys.stderr)
-    bench_episode()
-    bench_mmg_episode()
-    bench_sea()
-    bench_wire(300 if a.fast else 2000)
-    bench_training(a.fast)
-    bench_batch(100 if a.fast else 1000)
-    bench_fresh_process()
-    bench_memory(100 if a.fast else 1000)
-    bench_dask(60 if a.fast else 300)
-    bench_reproduce(3 if a.fast else 20)
-    bench_mpc()
-    quick_s = bench_benchmark_quick()
-    if a.full_benchmark:
-        bench_benchmark_full(quick_s)
+    runs = {
+        "episode": bench_episode,
+        "mmg": bench_mmg_episode,
+        "sea": bench_sea,
+        "wire": lambda: bench_wire(300 if a.fast else 2000),
+        "training": lambda: bench_training(a.fast),
+        "batch": lambda: bench_batch(100 if a.fast else 1000),
+        "process": bench_fresh_process,
+        "memory": lambda: bench_memory(100 if a.fast else 1000),
+        "dask": lambda: bench_dask(60 if a.fast else 300),
+        "reproduce": lambda: bench_reproduce(3 if a.fast else 20),
+        "mpc": bench_mpc,
+    }
+    for name in families[:-1]:
+        if name in only:
+            runs[name]()
+    if "benchmark" in only:
+        quick_s = bench_benchmark_quick()
+        if a.full_benchmark:
+            bench_benchmark_full(quick_s)
     w = max(len(r[0]) for r in ROWS)
     print(f"\n| {'benchmark':{w}s} | ours | baseline | ratio | target | met |")
     print(f"|{'-' * (w + 2)}|---|---|---|---|---|")

@@ -57,3 +57,19 @@ def test_no_stored_run_settles_faster_than_its_cells_bound(stored):
     assert rows and {r["controller"] for r in rows} >= set(bm.DEFAULT_CONTROLLERS)
     below = [(r["controller"], r["cell"], r["runs_below_bound"]) for r in rows if int(r["runs_below_bound"] or 0)]
     assert below == []
+
+
+def test_a_river_whose_legs_sum_below_its_bound_is_counted():
+    cell = BenchCell("paper", "river-stbd")
+    plan = bm.benchmark_plan([cell], ("pid-tuned",), 2, {})
+    n = len(cell.bound_steps_deg())
+    bounds = {"paper:90": 50.0}
+
+    def run(*ts):
+        legs = [_legs(t)[0] for t in ts]
+        return {"params": {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "river-stbd"}, "status": "ok",
+                "legs": legs, "events": []}  # fmt: skip
+
+    # the first leg at its bound, later legs 0.2 s faster each (within the resolution of the sum), and 1 s faster
+    (row,) = cell_rows(plan, [run(50.0, *[49.8] * (n - 1)), run(50.0, *[49.0] * (n - 1))], bounds, [cell])
+    assert n == 3 and row["runs_below_bound"] == 1

@@ -92,6 +92,18 @@ def test_an_rps_that_cannot_propel_the_ship_is_refused(tmp_path, capsys, rps, wo
     assert "ship.propeller_rps" in err and words in err and "\n" not in err
 
 
+def test_the_ship_command_says_whether_the_rps_was_given(tmp_path, capsys):
+    d = nonlinear_hull("kvlcc2-mmg").to_dict()
+    d["propeller_rps"] = 1.5
+    p = tmp_path / "given.toml"
+    p.write_text(dumps_toml({"ship": d}))
+    assert main(["ship", "--particulars", str(p)]) == 0
+    out = capsys.readouterr().out
+    assert "propeller 1.5 rps (given; it sets the approach speed)" in out and "self-propulsion" not in out
+    assert main(["ship", "--particulars", "kvlcc2-mmg"]) == 0
+    assert "rps (self-propulsion)" in capsys.readouterr().out
+
+
 def test_a_given_rps_sets_the_approach_speed(tmp_path):
     from adpilot.plant.ship.nonlinear import NonlinearHull, NonlinearShip
 

@@ -42,7 +42,8 @@ def cmd_ship(args: argparse.Namespace) -> int:
     p = model.particulars
     if nonlinear:
         nl = s["nonlinear"]
-        rps = f", propeller {nl['propeller_rps']:.4g} rps (self-propulsion)" if nl["propeller_rps"] else ""
+        how = "given; it sets the approach speed" if nl.get("propeller_given") else "self-propulsion"
+        rps = f", propeller {nl['propeller_rps']:.4g} rps ({how})" if nl["propeller_rps"] else ""
         print(
             f"Nonlinear hull {nl['name']!r} ({nl['model']}){rps}; "
             f"straight-course trim v = {nl['trim']['v_mps']:.3g} m/s, "

@@ -491,11 +491,6 @@ class LearnedController(Controller):
             self.theta, self.P = th, P
         return {}
 
-    def estimate(self) -> dict[str, float]:
-        """The current estimate: α [rad/s²], β [1/s], c [rad/s²], and the Nomoto K·δ_max [rad/s] and T [s]."""
-        a, b, c = (float(x) for x in physical_estimate(self.theta, np.float64(self.tau_s)))
-        return {"alpha": a, "beta": b, "c": c, "T_s": (1.0 / b) if b != 0 else math.inf}
-
     def act(self, obs: Observation) -> float:  # noqa: D102
         if not (math.isfinite(obs.error) and math.isfinite(obs.yaw_rate)):
             self.failure = "non-finite heading or yaw rate: rudder to midships"

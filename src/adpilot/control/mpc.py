@@ -25,7 +25,13 @@ Prediction models (``model``):
     nondimensional model in that ship's own time): an unknown ship of known size and speed. What
     ``"nominal"`` becomes in a run with ``time_scale = "ship"``.
 
-``adaptive = true`` identifies the sampled 3-state model online: the rows of
+``adaptive = true`` identifies the prediction model online. With ``estimator = "nomoto"`` (the
+``mpc-adaptive`` preset) it is the first-order Nomoto model with the effort's lag that the
+``learned`` policy identifies, by the same functions and coefficients
+(:class:`~adpilot.control.learned.NomotoEstimator`): ṙ = α ũ − β r + c in the ship's own units,
+starting from the learned prior in prime units, so it needs only the ship's length and speed
+(:func:`nomoto_foh_model`, state [r, ψ̃, ũ, δ, 1]). With ``estimator = "state"``
+(``mpc-adaptive-state``) it identifies the sampled 3-state model: the rows of
 
 .. math::
 
@@ -114,7 +120,8 @@ class MPCConfig:
         The prediction model: the run's ship, the paper's ship whatever the run's ship, or the paper's
         hull scaled to the run ship's length and speed.
     adaptive : bool
-        Identify an ARX(2, 3) yaw model online by RLS (starting from ``model``).
+        Identify the prediction model online (``estimator``): the sampled 3-state model by RLS
+        starting from ``model``, or the learned policy's first-order Nomoto estimate.
     forgetting : float
         RLS forgetting factor λ in (0, 1].
     rls_covariance : float
@@ -179,7 +186,6 @@ class MPCConfig:
     sided: bool = True
     estimator: str = "state"
     estimator_params: tuple[float, ...] = ()
-    estimator_prior: str = "learned"
 
     def __post_init__(self) -> None:
         check_in_range("controller.horizon_s", self.horizon_s, 1.0, 3600.0)
@@ -205,8 +211,6 @@ class MPCConfig:
             raise ConfigError("controller.blocks", f"{len(self.blocks)} blocks", "at most 1000")
         for i, b in enumerate(self.blocks):
             check_int(f"controller.blocks[{i}]", b, 1, 100_000)
-        if self.estimator_prior not in ("learned", "model"):
-            raise ConfigError("controller.estimator_prior", self.estimator_prior, "must be 'learned' or 'model'")
         if self.estimator not in ("state", "nomoto"):
             raise ConfigError("controller.estimator", self.estimator, "must be 'state' or 'nomoto'")
         if self.estimator_params:
@@ -489,15 +493,6 @@ class MPCController(Controller):
     def reset(self, rng=None) -> None:  # noqa: D102 - documented in base
         if self._nomoto:
             self.estimator.reset()
-            if self.cfg.estimator_prior == "model":  # start from the prediction model's first-order Nomoto fit
-                from ..plant.ship.model import nomoto_from_state_space
-
-                n = nomoto_from_state_space(self.A, self.B)
-                T1 = n.T1 + n.T2 - n.T3
-                est = self.estimator
-                tau = est.tau_s
-                alpha = n.K * est.rudder_sign * est.dmax / T1
-                est.theta = np.array([alpha * tau * tau, tau / T1, 0.0])
         self.theta = None if self.theta0 is None else self.theta0.copy()
         c = self.cfg
         self.P = None if self.theta0 is None else np.diag([c.rls_state_covariance] * 2 + [c.rls_covariance] * 2)
@@ -590,7 +585,7 @@ class MPCController(Controller):
         d = asdict(self.cfg)
         d["blocks"] = list(self.cfg.blocks)
         if self.cfg.estimator == "state":  # the default: not written (the tables of earlier runs unchanged)
-            del d["estimator"], d["estimator_params"], d["estimator_prior"]
+            del d["estimator"], d["estimator_params"]
         else:
             d["estimator_params"] = list(self.cfg.estimator_params)
         d["type"] = "mpc"

@@ -11,7 +11,10 @@ Formulation: N_T intervals of length h = T/N_T up to T and N_tail intervals of t
 in the tail; the rudder piecewise constant; the states [v, r, ψ, u] at every node; one RK4 step per
 interval as the equality constraints (multiple shooting); minimise T (plus 10⁻⁶ × the squared rudder
 steps, which only picks one of the equally fast rudder sequences). The start is the linearised
-model's LP solution (same grid), the nonlinear model simulated under its rudder. The optimum is
+model's LP solution (same grid), the nonlinear model simulated under its rudder. The tail is the
+nonlinear hull's own: from the LP's, doubled until doubling it changes the bound by < 0.5 %
+(:data:`TAIL_CONVERGENCE`; the linearisation's tail alone left the bound 1.2 % long on
+``kvlcc2-mmg`` +90°). The optimum is
 re-simulated on the plant with 8 RK4 sub-steps per interval to check that the heading stays in
 the band (``resim_band_excess_deg``).
 
@@ -41,7 +44,13 @@ from ..errors import ConfigError
 from ..plant.integrate import rk4_step
 from ..plant.ship.nonlinear import NonlinearShip
 
-__all__ = ["NonlinearBound", "casadi_available", "min_time_settle_in_band_nonlinear", "symbolic_rates"]
+__all__ = [
+    "TAIL_CONVERGENCE",
+    "NonlinearBound",
+    "casadi_available",
+    "min_time_settle_in_band_nonlinear",
+    "symbolic_rates",
+]
 
 
 def casadi_available() -> bool:

@@ -161,17 +161,22 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
         n_cf = sum(any(str(e).startswith("controller-failure") for e in r.get("events", [])) for r in mine)
         n_lost = sum(is_lost(r) for r in mine)
         hull = getattr(cell, "hull", None)
-        # a run whose first leg settles faster than that leg's bound (by more than the bound's grid
-        # step, the sampled problem's resolution) means a wrong bound: counted, and a test holds it at
-        # 0. The first leg only: it starts where the bound starts (at rest on the initial course); a
-        # river's later legs start where the previous one ended (in its band, perhaps still turning),
-        # which the from-rest bound does not cover. Not on a sea cell: its course change is divided by
-        # the calm bound, which is no bound there.
+        # a run that settles faster than its cell's bound means a wrong bound: counted, and a test
+        # holds it at 0. Faster by more than the bound's grid step per leg (the sampled problem's
+        # resolution): the sum over the legs against the cell's summed bound, and the first leg
+        # against its own (it starts where the bound starts, at rest on the initial course; a river's
+        # later legs start where the previous one ended, which the from-rest leg bound does not
+        # cover: docs/benchmark.md). Not on a sea cell: its course change is divided by the calm
+        # bound, which is no bound there.
         n_below = 0
         if not keeping and not getattr(cell, "sea", None):
             b0 = bounds[f"{cell.ship}:{cell.bound_steps_deg()[0]:g}"]
-            res = cell.bound_resolution_s() / len(cell.bound_steps_deg())
-            n_below = sum(_first_leg_settling(r) < b0 - res for r in mine)
+            res = cell.bound_resolution_s()
+            res0 = res / len(cell.bound_steps_deg())
+            n_below = sum(
+                _first_leg_settling(r) < b0 - res0 or (math.isfinite(m["ratio"]) and m["ratio"] * bsum < bsum - res)
+                for r, m in zip(mine, ms, strict=True)
+            )
         rows.append(
             {
                 "controller": p["controller"],

@@ -236,11 +236,6 @@ class Episode:
         """Time of the current step [s]."""
         return self.k * self.dt
 
-    def state_finite(self) -> bool:
-        """False if the plant state has become non-finite."""
-        k = self.k
-        return math.isfinite(self.v[k]) and math.isfinite(self.r[k]) and math.isfinite(self.psi[k])
-
     def _measure(self) -> None:
         """The heading and rate the controller sees at step k: the compass (with the wave yaw), filtered.
 

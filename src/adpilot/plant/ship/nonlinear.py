@@ -485,6 +485,7 @@ class NonlinearShip:
             "model": self.kind,
             "name": self.hull.name,
             "propeller_rps": self.hull.rps if self.kind == "mmg" else None,
+            "propeller_given": self.kind == "mmg" and not isinstance(self.hull.propeller_rps, str),
             "trim": {"v_mps": v0, "rudder_deg": math.degrees(d0)},
             "rudder_sign": self.rudder_sign,
             "linearised": lin,
