@@ -544,9 +544,10 @@ def bench_wire(n: int) -> None:
             what = "quiet machine" if not flood else "quiet machine, a 10 kHz junk flood on another link"
             row(f"`adpilot autopilot` HDT in → ROR out, p99 of {n} (p50 {np.median(lat) * 1e3:.2f} ms), {what}", p99,
                 e99, "bare echo over loopback, p99", "p99 ≤ 5 ms", p99 <= 5e-3)  # fmt: skip
-        # the same with a CPU-bound process on every core beside it (a busy machine: the figure a
-        # user on a loaded computer sees; the echo is measured under the same load)
-        burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count() or 1)]
+        # the same with two CPU-bound processes per core beside it (load ≈ 2 per core: a busy machine,
+        # the figure a user on a loaded computer sees; the echo is measured under the same load)
+        n_burn = 2 * (os.cpu_count() or 1)
+        burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n_burn)]
         try:
             time.sleep(0.5)
             echo_l = np.array(_echo_latencies(n))
@@ -556,7 +557,7 @@ def bench_wire(n: int) -> None:
                 b.kill()
                 b.wait()
         p99, e99 = float(np.percentile(lat, 99)), float(np.percentile(echo_l, 99))
-        row(f"  the same with a CPU-bound process on each of the {os.cpu_count()} cores (p50 "
+        row(f"  the same beside {n_burn} CPU-bound processes on {os.cpu_count()} cores (p50 "
             f"{np.median(lat) * 1e3:.2f} ms)", p99, e99, "bare echo under the same load, p99",
             "p99 ≤ 5 ms", p99 <= 5e-3)  # fmt: skip
     finally:
