@@ -199,3 +199,62 @@ def test_a_lost_run_is_stored_diverged_and_counted(tmp_path):
     assert row["status"] == "diverged" and "lost" in row["reason"]
     rows = summary_rows(plan, [row])
     assert rows and all(r["n_diverged"] == 1 and r["n_lost"] == 1 for r in rows)
+
+
+def _square(n_half, half_s, dt, amp):
+    k = round(half_s / dt)
+    return np.concatenate([np.full(k, amp * (1 if i % 2 == 0 else -1)) for i in range(n_half)])
+
+
+def test_a_hard_over_oscillation_is_a_limit_cycle_and_a_course_change_is_not():
+    from adpilot.sim.plant import LIMIT_CYCLE_SWINGS, limit_cycle_event
+
+    dt, lim = 0.1, math.radians(35.0)
+    ref = np.zeros(10_000)
+    d = np.zeros(10_000)
+    sq = _square(LIMIT_CYCLE_SWINGS, 24.0, dt, 0.95 * lim)
+    d[1000 : 1000 + sq.size] = sq
+    ev = limit_cycle_event(d, ref, dt, lim)
+    assert ev is not None and ev.startswith("limit-cycle at t = 100.000 s") and f"{LIMIT_CYCLE_SWINGS} times" in ev
+    assert "period ≈ 48 s" in ev
+    # one swing fewer, a smaller amplitude (85 % of the limit), an unlimited rudder: none
+    d2 = np.zeros_like(d)
+    d2[1000 : 1000 + sq.size - 240] = sq[: sq.size - 240]
+    assert limit_cycle_event(d2, ref, dt, lim) is None
+    assert limit_cycle_event(d * 0.85 / 0.95, ref, dt, lim) is None
+    assert limit_cycle_event(d, ref, dt, math.inf) is None
+    # a narrow river done time-optimally: hard over and back in each of three legs (six swings in all)
+    ref3 = np.repeat([math.pi / 2, 0.0, math.pi / 2], 3000)
+    d3 = np.concatenate(
+        [np.concatenate([np.full(200, s * lim), np.full(200, -s * lim), np.zeros(2600)]) for s in (1, -1, 1)]
+    )
+    assert limit_cycle_event(d3, ref3, dt, lim) is None
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_the_pid_nomoto_limit_cycle_in_ss5_is_detected_in_both_engines(engine):
+    # the limits issue's case: pid-nomoto behind the wave observer on the paper hull in ss5, seed 0,
+    # hard over both ways with a period of ~48 s for the whole ten minutes; seed 1 keeps its course
+    def spec(seed):
+        return RunSpec.create("pid-nomoto", scenario="course-keeping", rudder="fast", dt_s=0.05, disturbance="ss5",
+                              heading_filter="observer", seed=seed)  # fmt: skip
+
+    ev = [e for e in run(spec(0), engine).events if e.startswith("limit-cycle")]
+    assert (len(ev) == 1 and "period ≈ 4" in ev[0]) or "period ≈ 5" in ev[0]
+    assert not [e for e in run(spec(1), engine).events if e.startswith("limit-cycle")]
+
+
+def test_a_limit_cycle_is_counted_on_the_leaderboard():
+    from adpilot.experiments import benchmark as bm
+    from adpilot.experiments.benchmark import BenchCell
+    from adpilot.report.leaderboard import cell_rows, controller_lines
+
+    cells = [BenchCell("paper", "stbd-10")]
+    plan = bm.benchmark_plan(cells, ("pid-tuned",), 2, {})
+    legs = [{"settling_time_s": 30.0, "overshoot_cmd_pct": 1.0, "iae_rad_s": 1.0, "rudder_travel_deg": 10.0}]
+    p = {"controller": "pid-tuned", "ship": "paper", "manoeuvre": "stbd-10"}
+    runs = [{"params": p, "status": "ok", "legs": legs, "events": ["limit-cycle at t = 1.000 s: …"]},
+            {"params": p, "status": "ok", "legs": legs, "events": []}]  # fmt: skip
+    (row,) = cell_rows(plan, runs, {"paper:10": 20.0}, cells)
+    assert row["runs_limit_cycle"] == 1
+    assert controller_lines([row])[0]["runs_limit_cycle"] == 1

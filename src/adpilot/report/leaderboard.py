@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_text, write_csv
-from ..sim.plant import is_lost
+from ..sim.plant import is_limit_cycle, is_lost
 from .figures import plot_heatmap, plot_tradeoff
 
 __all__ = ["LEADERBOARD_COLUMNS", "cell_rows", "controller_lines", "sea_lines", "write_leaderboard"]
@@ -62,6 +62,7 @@ LEADERBOARD_COLUMNS = (
     "runs_diverged",
     "runs_controller_failure",
     "runs_lost",
+    "runs_limit_cycle",
     "runs_below_bound",
     "size_class",
     "sea",
@@ -160,6 +161,7 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
         n_div = sum(r.get("status") == "diverged" for r in mine)
         n_cf = sum(any(str(e).startswith("controller-failure") for e in r.get("events", [])) for r in mine)
         n_lost = sum(is_lost(r) for r in mine)
+        n_cycle = sum(is_limit_cycle(r) for r in mine)
         hull = getattr(cell, "hull", None)
         # a run that settles faster than its cell's bound means a wrong bound: counted, and a test
         # holds it at 0. Faster by more than the bound's grid step per leg (the sampled problem's
@@ -201,6 +203,7 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
                 "runs_diverged": n_div,
                 "runs_controller_failure": n_cf,
                 "runs_lost": n_lost,
+                "runs_limit_cycle": n_cycle,
                 "runs_below_bound": n_below,
                 "size_class": hull.size_class if hull is not None else "",
                 "sea": getattr(cell, "sea", None) or "",
@@ -242,6 +245,7 @@ def controller_lines(rows: list[dict[str, Any]], size_class: str | None = None) 
                 "runs_diverged": sum(r.get("runs_diverged", 0) for r in mine),
                 "runs_controller_failure": sum(r.get("runs_controller_failure", 0) for r in mine),
                 "runs_lost": sum(r.get("runs_lost", 0) for r in mine),
+                "runs_limit_cycle": sum(r.get("runs_limit_cycle", 0) for r in mine),
                 "runs_below_bound": sum(r.get("runs_below_bound", 0) for r in mine),
             }
         )
@@ -273,6 +277,7 @@ def sea_lines(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "runs_diverged": sum(r.get("runs_diverged", 0) for r in mine),
                 "runs_controller_failure": sum(r.get("runs_controller_failure", 0) for r in mine),
                 "runs_lost": sum(r.get("runs_lost", 0) for r in mine),
+                "runs_limit_cycle": sum(r.get("runs_limit_cycle", 0) for r in mine),
             }
             for k in KEEPING:
                 line[k] = _median([r[f"{k}_median"] for r in keep])
@@ -315,6 +320,9 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
         "runs_failed",
         "runs_diverged",
         "runs_controller_failure",
+        "runs_lost",
+        "runs_limit_cycle",
+        "runs_below_bound",
     )
     classes = [k for k in ("small", "medium", "large") if any(r.get("size_class") == k for r in rows)]
     per_class = {k: controller_lines(rows, k) for k in classes}
@@ -358,7 +366,7 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
         )
     head = (
         "| controller | geometric mean of settling ÷ bound | worst cell | cells settled with overshoot ≤ 5 % "
-        "| runs failed / diverged / with controller failures |"
+        "| runs failed / diverged (lost) / with controller failures / limit-cycling / below the bound |"
     )
 
     def table(ls: list[dict[str, Any]]) -> list[str]:
@@ -368,7 +376,8 @@ def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dic
                 f"| `{d['controller']}` | {d['geomean_ratio']:.3f} "
                 f"| {_fmt_ratio(d['worst_ratio'])} ({d['worst_cell']}) "
                 f"| {100 * d['good_share']:.0f} % ({round(d['good_share'] * d['cells'])}/{d['cells']}) "
-                f"| {d['runs_failed']} / {d['runs_diverged']} / {d['runs_controller_failure']} of {d['runs']} |"
+                f"| {d['runs_failed']} / {d['runs_diverged']} ({d['runs_lost']}) / {d['runs_controller_failure']} "
+                f"/ {d['runs_limit_cycle']} / {d['runs_below_bound']} of {d['runs']} |"
             )
         return t
 
@@ -458,6 +467,8 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
         "runs_failed",
         "runs_diverged",
         "runs_controller_failure",
+        "runs_lost",
+        "runs_limit_cycle",
     )
     write_csv(out / "seas.csv", cols, ([_csv(d[c]) for c in cols] for d in lines))
     seas = list(dict.fromkeys(c.sea for c in sea_cells))
@@ -474,7 +485,7 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
         "",
         "| controller | sea | 90° change: settling ÷ bound (geomean) | keeping: heading RMS [°] "
         "| rudder rate RMS [°/s] | reversals / min | travel [°/min] "
-        "| runs failed / diverged / with controller failures |",
+        "| runs failed / diverged (lost) / with controller failures / limit-cycling |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for sea in seas:
@@ -484,7 +495,8 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
                 f"| `{d['controller']}` | {sea} | {_fmt(d['change_geomean_ratio'], 3)}{unsettled} "
                 f"| {_fmt(d['heading_rms_deg'], 3)} | {_fmt(d['rudder_rate_rms_degps'])} "
                 f"| {_fmt(d['rudder_reversals_per_min'], 1)} | {_fmt(d['rudder_travel_deg_per_min'], 0)} "
-                f"| {d['runs_failed']} / {d['runs_diverged']} / {d['runs_controller_failure']} of {d['runs']} |"
+                f"| {d['runs_failed']} / {d['runs_diverged']} ({d['runs_lost']}) / {d['runs_controller_failure']} "
+                f"/ {d['runs_limit_cycle']} of {d['runs']} |"
             )
     md += [
         "",

@@ -349,6 +349,7 @@ def simulate_compiled(
         events,
         "compiled",
         hull=(ship.particulars.length_m, ship.particulars.speed_mps),
+        rudder_limit_rad=float(rudder.max_angle_rad),
     )
 
 

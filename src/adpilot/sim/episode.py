@@ -29,7 +29,7 @@ from ..plant.actuator import RudderLimits, actuator_step
 from ..plant.disturbance import WhiteNoise
 from ..plant.integrate import rk4_step
 from ..plant.sea import SeaInputs, SeaState, sea_inputs, sea_rates, wave_yaw_initial, wave_yaw_step
-from .plant import INTEGRATORS, Plant, check_run_size, discretise, end_event, setpoint_schedule
+from .plant import INTEGRATORS, Plant, check_run_size, discretise, end_event, limit_cycle_event, setpoint_schedule
 from .result import SimResult, frozen_array
 from .scenarios import Scenario
 
@@ -434,17 +434,23 @@ def build_result(
     events: list[str],
     engine: str,
     hull: tuple[float, float] | None = None,
+    rudder_limit_rad: float = math.inf,
 ) -> SimResult:
     """A :class:`SimResult` from the recorded arrays (the utility of eq 28 is computed here, once).
 
     ``hull`` = (length [m], speed [m/s]) checks the run's end (:func:`~adpilot.sim.plant.end_event`):
-    a run that ends lost gets its "diverged … lost" event here, the same for every engine.
+    a run that ends lost gets its "diverged … lost" event here, the same for every engine. With a
+    finite ``rudder_limit_rad`` a hard-over limit cycle of the applied rudder gets its "limit-cycle"
+    event (:func:`~adpilot.sim.plant.limit_cycle_event`).
     """
     n_run = states.shape[0] - 1
     if hull is not None and not any(e.startswith(("diverged", "non-finite")) for e in events):
         lost = end_event(states, reference, scenario.legs, dt, *hull)
         if lost is not None:
             events = [*events, lost]
+    cycle = limit_cycle_event(np.asarray(rudder, dtype=float), np.asarray(reference, dtype=float), dt, rudder_limit_rad)
+    if cycle is not None:
+        events = [*events, cycle]
     with np.errstate(over="ignore", invalid="ignore"):  # a blown-up state gives inf/NaN, reported by its event
         err = wrap_angles(reference - states[:, 2])
         util = utility_eq28(err, -states[:, 1])

@@ -25,7 +25,9 @@ from .scenarios import Scenario
 
 __all__ = [
     "DT_RANGE_S",
+    "HARD_OVER_FRACTION",
     "INTEGRATORS",
+    "LIMIT_CYCLE_SWINGS",
     "LOST_AT_END_RAD",
     "LOST_AT_END_RATE_PRIME",
     "LOST_HEADING_RAD",
@@ -287,6 +289,56 @@ def is_lost(run: dict) -> bool:
         return False
     texts = [str(run.get("reason", "")), *(str(e) for e in run.get("events", []) or [])]
     return any("lost" in t for t in texts)
+
+
+#: A rudder at or beyond this share of its angle limit is hard over (:func:`limit_cycle_event`).
+HARD_OVER_FRACTION = 0.9
+#: This many hard-over swings to alternate sides within one leg (three full periods) are a limit cycle.
+LIMIT_CYCLE_SWINGS = 6
+
+
+def limit_cycle_event(rudder: np.ndarray, reference: np.ndarray, dt: float, max_angle_rad: float) -> str | None:
+    """The "limit-cycle" event of a run whose rudder swings hard over to alternate sides, or None.
+
+    Within each leg (the set-point constant), the applied rudder's hard-over swings
+    (|δ| ≥ :data:`HARD_OVER_FRACTION` × δ_max) are counted each time the side changes; a leg with at
+    least :data:`LIMIT_CYCLE_SWINGS` of them (three full periods of a hard-over oscillation) limit-cycles.
+    A time-optimal course change swings hard over once each way per leg; a limit cycle keeps doing it.
+    The run is not stopped or marked diverged: the event is recorded (both engines) and counted by
+    every summary (``runs_limit_cycle``). None for an unlimited rudder.
+    """
+    if not math.isfinite(max_angle_rad) or rudder.size < 2:
+        return None
+    hard = HARD_OVER_FRACTION * max_angle_rad
+    side = np.where(rudder >= hard, 1, np.where(rudder <= -hard, -1, 0))
+    best = (0, 0.0, 0.0)  # swings, first and last swing time [s]
+    start = 0
+    n = rudder.size
+    change = np.flatnonzero(np.diff(reference) != 0.0) + 1
+    for stop in [*change.tolist(), n]:
+        s = side[start:stop]
+        k = np.flatnonzero(s)
+        if k.size:
+            sv = s[k]
+            flips = k[np.flatnonzero(np.diff(sv) != 0) + 1]
+            swings = 1 + flips.size
+            if swings > best[0]:
+                best = (swings, (start + k[0]) * dt, (start + (flips[-1] if flips.size else k[0])) * dt)
+        start = stop
+    swings, t0, t1 = best
+    if swings < LIMIT_CYCLE_SWINGS:
+        return None
+    half = (t1 - t0) / (swings - 1)
+    return (
+        f"limit-cycle at t = {t0:.3f} s: the rudder hard over (≥ {HARD_OVER_FRACTION:.0%} of "
+        f"{math.degrees(max_angle_rad):.3g}°) to alternate sides {swings} times by t = {t1:.3f} s, "
+        f"period ≈ {2 * half:.3g} s"
+    )
+
+
+def is_limit_cycle(run: dict) -> bool:
+    """True for a stored run (a mapping with ``events``) whose rudder limit-cycled (:func:`limit_cycle_event`)."""
+    return any(str(e).startswith("limit-cycle") for e in run.get("events", []) or [])
 
 
 #: What the engines do when a controller returns a non-finite command.

@@ -236,4 +236,5 @@ def simulate(
         events,
         engine,
         hull=(ship.particulars.length_m, ship.particulars.speed_mps),
+        rudder_limit_rad=float(rudder.max_angle_rad),
     )
