@@ -43,10 +43,22 @@ from ..plant.ship.nonlinear import NonlinearHull, NonlinearShip, control_model, 
 from .plant import INTEGRATORS, check_run_size, check_seed
 from .scenarios import SCENARIOS, Scenario, get_scenario, scenario_from_mapping
 
-__all__ = ["SPEC_FORMAT_VERSION", "SPEC_KEYS", "TIME_SCALES", "RunSpec", "apply_overrides", "resolve_mapping"]
+__all__ = [
+    "RESULTS_VERSION",
+    "SPEC_FORMAT_VERSION",
+    "SPEC_KEYS",
+    "TIME_SCALES",
+    "RunSpec",
+    "apply_overrides",
+    "resolve_mapping",
+]
 
 #: Version of the mapping :meth:`RunSpec.to_dict` writes.
 SPEC_FORMAT_VERSION = 1
+#: Version of what a stored run's record means, in :meth:`RunSpec.key`: a change of how a run's end
+#: is judged (2: lost runs, limit cycles) makes stored runs of an earlier version be run again
+#: instead of mixing two meanings in one store.
+RESULTS_VERSION = 2
 #: Top-level keys of a run specification (``run`` and ``mode`` are informational and ignored on load).
 SPEC_KEYS = ("seed", "simulation", "ship", "rudder", "disturbance", "scenario", "controller")
 _INFO_KEYS = ("run", "mode", "format_version")
@@ -487,5 +499,6 @@ class RunSpec:
         return RunSpec.from_dict(self.to_dict(), overrides)
 
     def key(self) -> str:
-        """A stable identifier of this run (hash of its full mapping)."""
-        return hashlib.sha256(_json({"v": SPEC_FORMAT_VERSION, **self.to_dict()}).encode()).hexdigest()[:20]
+        """A stable identifier of this run (hash of its full mapping and :data:`RESULTS_VERSION`)."""
+        head = {"v": SPEC_FORMAT_VERSION, "results": RESULTS_VERSION}
+        return hashlib.sha256(_json({**head, **self.to_dict()}).encode()).hexdigest()[:20]
