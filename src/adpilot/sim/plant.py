@@ -311,7 +311,7 @@ def limit_cycle_event(rudder: np.ndarray, reference: np.ndarray, dt: float, max_
         return None
     hard = HARD_OVER_FRACTION * max_angle_rad
     side = np.where(rudder >= hard, 1, np.where(rudder <= -hard, -1, 0))
-    best = (0, 0.0, 0.0)  # swings, first and last swing time [s]
+    best = np.zeros(0)  # the times of the hard-over swings of the leg with the most of them [s]
     start = 0
     n = rudder.size
     change = np.flatnonzero(np.diff(reference) != 0.0) + 1
@@ -319,16 +319,15 @@ def limit_cycle_event(rudder: np.ndarray, reference: np.ndarray, dt: float, max_
         s = side[start:stop]
         k = np.flatnonzero(s)
         if k.size:
-            sv = s[k]
-            flips = k[np.flatnonzero(np.diff(sv) != 0) + 1]
-            swings = 1 + flips.size
-            if swings > best[0]:
-                best = (swings, (start + k[0]) * dt, (start + (flips[-1] if flips.size else k[0])) * dt)
+            swings = np.concatenate([[k[0]], k[np.flatnonzero(np.diff(s[k]) != 0) + 1]])
+            if swings.size > best.size:
+                best = (start + swings) * dt
         start = stop
-    swings, t0, t1 = best
+    swings = int(best.size)
     if swings < LIMIT_CYCLE_SWINGS:
         return None
-    half = (t1 - t0) / (swings - 1)
+    t0, t1 = float(best[0]), float(best[-1])
+    half = float(np.median(np.diff(best)))  # the cycle's half-period (a course change's first swing is longer)
     return (
         f"limit-cycle at t = {t0:.3f} s: the rudder hard over (≥ {HARD_OVER_FRACTION:.0%} of "
         f"{math.degrees(max_angle_rad):.3g}°) to alternate sides {swings} times by t = {t1:.3f} s, "
