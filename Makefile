@@ -64,14 +64,15 @@ $(SIGNALK_DIR)/.installed:
 
 signalk: $(SIGNALK_DIR)/.installed
 
-# the suite on every core (pytest-xdist; TEST_WORKERS=1 runs it in one process); the Signal K server
+# the suite on every core (pytest-xdist; TEST_WORKERS=1 runs it in one process), the 30 slowest tests
+# listed at the end so that every run shows where the time went; the Signal K server
 # is installed first where npm is (without it, that one test says why it skipped)
 TEST_WORKERS ?= auto
 test: $(VENV)/.dev
 	@if command -v npm >/dev/null 2>&1; then $(MAKE) --no-print-directory signalk || \
 	  echo "signalk-server could not be installed: the real-server test will be skipped"; \
 	else echo "npm not found: the Signal K tests will be skipped (pynmea2 still checks every sentence)"; fi
-	$(BIN)/python -m pytest -n $(TEST_WORKERS)
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --durations=30
 
 lint: $(VENV)/.dev
 	$(BIN)/ruff check .

@@ -12,11 +12,12 @@ Models (sources and choices in docs/sea.md)
 Waves
     JONSWAP spectrum in the DNV-RP-C205 form (:func:`jonswap`). The first-order wave yaw is the
     output of Fossen's linear wave-response filter h(s) = K_w s / (s² + 2λω_e s + ω_e²) driven by
-    unit white noise (:func:`wave_yaw_step`), with K_w = 2λω_e σ c(β): σ² is the peak of the
-    wave-*slope* spectrum (ω²/g)² S(ω) at ω_p (:func:`wave_filter_design`), λ = 0.1 (fits the
-    JONSWAP shape, γ = 3.3), ω_e the encounter frequency of ω_p at the ship's speed and heading
-    (:func:`encounter_frequency`), and c(β) = |sin β| min(1, λ_p/L) the share of the slope a hull
-    of length L follows in waves of length λ_p meeting it at β (a modelling choice, not a
+    unit white noise (:func:`wave_yaw_step`), with K_w = 2λω_e σ c(β): σ² is the peak value of the
+    wave-*slope* spectrum (ω²/g)² S(ω), which lies at ω_s, above the wave spectrum's own peak ω_p
+    (:func:`wave_filter_design` returns ω_s and σ), λ = 0.1 (fits the JONSWAP shape, γ = 3.3), ω_e
+    the encounter frequency of ω_s at the ship's speed and heading (:func:`encounter_frequency`),
+    and c(β) = |sin β| min(1, λ_s/L) the share of the slope a hull of length L follows in waves of
+    length λ_s = 2πg/ω_s² meeting it at β (a modelling choice, not a
     hull's RAO: zero in head and following seas, attenuated for a hull longer than the waves). The
     wave yaw is added to the heading the compass measures (first-order wave motion is
     superposed on the manoeuvring motion; the hull's states stay the low-frequency motion).
@@ -172,7 +173,8 @@ def davenport(f_hz: np.ndarray | float, mean_mps: float, kappa: float = DAVENPOR
     return np.where(f > 0.0, s, 0.0)
 
 
-#: The gust harmonics: count and band [Hz] (the band holds ~99 % of Davenport's variance for 5–30 m/s).
+#: The gust harmonics: count and band [Hz] (the band holds 98.3 / 97.4 / 95.9 / 94.6 % of Davenport's
+#: variance at 5 / 10 / 20 / 30 m/s mean wind: the rest is below 2e-4 Hz, slower than any run).
 GUST_HARMONICS = 200
 GUST_BAND_HZ = (2e-4, 2.0)
 #: The grid the gusts are summed on [s] (they are interpolated to dt: nothing above 2 Hz).
