@@ -100,3 +100,35 @@ def test_benchmark_seas_option_is_checked(tmp_path, capsys):
     code = main(["benchmark", "--out", str(tmp_path / "b"), "--quick", "--seas", "ss3,ss7", "--quiet"])
     err = capsys.readouterr().err
     assert code == 2 and "--seas" in err and err.count("\n") == 1
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_a_hull_outside_the_sea_models_range_is_warned_and_counted(engine):
+    """usv-6 in ss5: waves half its length high, met at 1.8× its steering band: a recorded warning, both engines."""
+    from adpilot.sim import RunSpec, run
+
+    sc = {"name": "k", "duration_s": 60.0, "setpoint": [{"t_s": 0.0, "heading_deg": 0.0}]}
+
+    def events(ship, sea):
+        spec = RunSpec.create("pid-tuned", scenario=sc, ship=ship, rudder="fast", disturbance=sea, time_scale="ship")
+        return [e for e in run(spec, engine).events if e.startswith("sea-model-validity")]
+
+    (ev,) = events("usv-6", "ss5")
+    assert "H_s/L = 0.54 > 0.2" in ev and "1.8× the hull's steering band" in ev
+    assert events("paper", "ss5") == [] and events("kvlcc2", "ss6") == [] and events("usv-6", "calm") == []
+
+
+def test_sea_validity_warnings_are_counted_on_the_leaderboard():
+    from adpilot.experiments import benchmark as bm
+    from adpilot.experiments.benchmark import BenchCell
+    from adpilot.report.leaderboard import cell_rows, sea_lines
+
+    cells = [BenchCell("usv-6", "keep@ss5")]
+    plan = bm.benchmark_plan(cells, ("pid-tuned",), 2, {})
+    leg = {"settling_time_s": 1.0, "overshoot_cmd_pct": 0.0, "iae_rad_s": 1.0, "rudder_travel_deg": 10.0,
+           "t_start_s": 0.0, "t_end_s": 600.0, "heading_rms_deg": 1.0}  # fmt: skip
+    p = {"controller": "pid-tuned", "ship": "usv-6", "manoeuvre": "keep@ss5"}
+    runs = [{"params": p, "status": "ok", "legs": [leg], "events": ["sea-model-validity: H_s/L = 0.54 > 0.2: …"]},
+            {"params": p, "status": "ok", "legs": [leg], "events": []}]  # fmt: skip
+    (row,) = cell_rows(plan, runs, {}, cells)
+    assert row["runs_sea_invalid"] == 1 and sea_lines([row])[0]["runs_sea_invalid"] == 1

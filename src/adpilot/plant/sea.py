@@ -55,6 +55,8 @@ from .disturbance import DISTURBANCE_PRESETS, WhiteNoise
 __all__ = [
     "BLENDERMANN",
     "GRAVITY",
+    "MAX_HS_OVER_LENGTH",
+    "MIN_ENCOUNTER_OVER_STEERING",
     "SEA_LAYOUT",
     "SEA_PRESETS",
     "SeaInputs",
@@ -64,6 +66,7 @@ __all__ = [
     "encounter_frequency",
     "gust_series",
     "jonswap",
+    "model_validity",
     "sea_inputs",
     "sea_rates",
     "wave_filter_design",
@@ -157,6 +160,39 @@ def wave_yaw_variance(omega_e: float, sigma: float, lam: float = WAVE_LAMBDA) ->
 def encounter_frequency(omega: float, speed_mps: float, beta_rad: float) -> float:
     """ω_e = |ω − ω² U cos β / g| [rad/s]; β between the heading and where the waves go (0: following, π: head)."""
     return abs(omega - omega * omega * speed_mps * math.cos(beta_rad) / GRAVITY)
+
+
+#: The first-order wave-yaw model's range on a hull (modelling choices, docs/sea.md): waves no higher
+#: than this share of the hull's length (beyond it the boat rides the waves: surf-riding and
+#: broaching, which no manoeuvring model with superposed wave yaw describes) ...
+MAX_HS_OVER_LENGTH = 0.2
+#: ... and an encounter frequency at least this many times the hull's steering band U/L (below it the
+#: wave yaw arrives where the boat steers, and no filter can separate it from the heading it holds).
+MIN_ENCOUNTER_OVER_STEERING = 3.0
+
+
+def model_validity(sea: SeaState, length_m: float, speed_mps: float, headings_rad) -> list[str]:
+    """Where the sea model does not apply to this hull: one phrase per limit broken (empty: it applies).
+
+    ``headings_rad``: the headings the run holds (its set-points); the encounter frequency is
+    checked at the lowest of them. Limits :data:`MAX_HS_OVER_LENGTH` and
+    :data:`MIN_ENCOUNTER_OVER_STEERING`.
+    """
+    if sea.is_calm or sea.hs_m <= 0.0:
+        return []
+    out = []
+    if sea.hs_m / length_m > MAX_HS_OVER_LENGTH:
+        out.append(f"H_s/L = {sea.hs_m / length_m:.2g} > {MAX_HS_OVER_LENGTH:g}")
+    omega_s, _ = wave_filter_design(sea.hs_m, sea.tp_s, sea.gamma)
+    wave_to = math.radians(sea.wave_from_deg) + math.pi
+    we = min(encounter_frequency(omega_s, speed_mps, wave_to - float(h)) for h in headings_rad)
+    band = speed_mps / length_m
+    if we < MIN_ENCOUNTER_OVER_STEERING * band:
+        out.append(
+            f"the encounter frequency {we:.3g} rad/s is {we / band:.2g}× the hull's steering band U/L = "
+            f"{band:.3g} rad/s (at least {MIN_ENCOUNTER_OVER_STEERING:g}×)"
+        )
+    return out
 
 
 def davenport(f_hz: np.ndarray | float, mean_mps: float, kappa: float = DAVENPORT_KAPPA) -> np.ndarray:

@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_text, write_csv
+from ..sim.episode import SEA_VALIDITY
 from ..sim.plant import is_limit_cycle, is_lost
 from .figures import plot_heatmap, plot_tradeoff
 
@@ -63,6 +64,7 @@ LEADERBOARD_COLUMNS = (
     "runs_controller_failure",
     "runs_lost",
     "runs_limit_cycle",
+    "runs_sea_invalid",
     "runs_below_bound",
     "size_class",
     "sea",
@@ -162,6 +164,7 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
         n_cf = sum(any(str(e).startswith("controller-failure") for e in r.get("events", [])) for r in mine)
         n_lost = sum(is_lost(r) for r in mine)
         n_cycle = sum(is_limit_cycle(r) for r in mine)
+        n_invalid = sum(any(str(e).startswith(SEA_VALIDITY) for e in r.get("events", []) or []) for r in mine)
         hull = getattr(cell, "hull", None)
         # a run that settles faster than its cell's bound means a wrong bound: counted, and a test
         # holds it at 0. Faster by more than the bound's grid step per leg (the sampled problem's
@@ -204,6 +207,7 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
                 "runs_controller_failure": n_cf,
                 "runs_lost": n_lost,
                 "runs_limit_cycle": n_cycle,
+                "runs_sea_invalid": n_invalid,
                 "runs_below_bound": n_below,
                 "size_class": hull.size_class if hull is not None else "",
                 "sea": getattr(cell, "sea", None) or "",
@@ -278,6 +282,7 @@ def sea_lines(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "runs_controller_failure": sum(r.get("runs_controller_failure", 0) for r in mine),
                 "runs_lost": sum(r.get("runs_lost", 0) for r in mine),
                 "runs_limit_cycle": sum(r.get("runs_limit_cycle", 0) for r in mine),
+                "runs_sea_invalid": sum(r.get("runs_sea_invalid", 0) for r in mine),
             }
             for k in KEEPING:
                 line[k] = _median([r[f"{k}_median"] for r in keep])
@@ -469,6 +474,7 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
         "runs_controller_failure",
         "runs_lost",
         "runs_limit_cycle",
+        "runs_sea_invalid",
     )
     write_csv(out / "seas.csv", cols, ([_csv(d[c]) for c in cols] for d in lines))
     seas = list(dict.fromkeys(c.sea for c in sea_cells))
@@ -485,7 +491,7 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
         "",
         "| controller | sea | 90° change: settling ÷ bound (geomean) | keeping: heading RMS [°] "
         "| rudder rate RMS [°/s] | reversals / min | travel [°/min] "
-        "| runs failed / diverged (lost) / with controller failures / limit-cycling |",
+        "| runs failed / diverged (lost) / with controller failures / limit-cycling / outside the sea model |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for sea in seas:
@@ -496,7 +502,7 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
                 f"| {_fmt(d['heading_rms_deg'], 3)} | {_fmt(d['rudder_rate_rms_degps'])} "
                 f"| {_fmt(d['rudder_reversals_per_min'], 1)} | {_fmt(d['rudder_travel_deg_per_min'], 0)} "
                 f"| {d['runs_failed']} / {d['runs_diverged']} ({d['runs_lost']}) / {d['runs_controller_failure']} "
-                f"/ {d['runs_limit_cycle']} of {d['runs']} |"
+                f"/ {d['runs_limit_cycle']} / {d['runs_sea_invalid']} of {d['runs']} |"
             )
     md += [
         "",

@@ -350,6 +350,7 @@ def simulate_compiled(
         "compiled",
         hull=(ship.particulars.length_m, ship.particulars.speed_mps),
         rudder_limit_rad=float(rudder.max_angle_rad),
+        sea=disturbance,
     )
 
 

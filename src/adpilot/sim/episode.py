@@ -28,7 +28,15 @@ from ..errors import ConfigError
 from ..plant.actuator import RudderLimits, actuator_step
 from ..plant.disturbance import WhiteNoise
 from ..plant.integrate import rk4_step
-from ..plant.sea import SeaInputs, SeaState, sea_inputs, sea_rates, wave_yaw_initial, wave_yaw_step
+from ..plant.sea import (
+    SeaInputs,
+    SeaState,
+    model_validity,
+    sea_inputs,
+    sea_rates,
+    wave_yaw_initial,
+    wave_yaw_step,
+)
 from .plant import INTEGRATORS, Plant, check_run_size, discretise, end_event, limit_cycle_event, setpoint_schedule
 from .result import SimResult, frozen_array
 from .scenarios import Scenario
@@ -421,6 +429,10 @@ class Episode:
         return X, self.reference[: n_run + 1], cmd, app
 
 
+#: The words a sea-model-validity warning begins with (counted as ``runs_sea_invalid``).
+SEA_VALIDITY = "sea-model-validity"
+
+
 def build_result(
     states: np.ndarray,
     reference: np.ndarray,
@@ -435,13 +447,16 @@ def build_result(
     engine: str,
     hull: tuple[float, float] | None = None,
     rudder_limit_rad: float = math.inf,
+    sea: Any = None,
 ) -> SimResult:
     """A :class:`SimResult` from the recorded arrays (the utility of eq 28 is computed here, once).
 
     ``hull`` = (length [m], speed [m/s]) checks the run's end (:func:`~adpilot.sim.plant.end_event`):
     a run that ends lost gets its "diverged … lost" event here, the same for every engine. With a
     finite ``rudder_limit_rad`` a hard-over limit cycle of the applied rudder gets its "limit-cycle"
-    event (:func:`~adpilot.sim.plant.limit_cycle_event`).
+    event (:func:`~adpilot.sim.plant.limit_cycle_event`). With a ``sea`` (a :class:`SeaState`) and
+    ``hull``, a hull × sea outside the sea model's range gets a "sea-model-validity" warning
+    (:func:`~adpilot.plant.sea.model_validity`): the run is kept and counted, not trusted.
     """
     n_run = states.shape[0] - 1
     if hull is not None and not any(e.startswith(("diverged", "non-finite")) for e in events):
@@ -451,6 +466,10 @@ def build_result(
     cycle = limit_cycle_event(np.asarray(rudder, dtype=float), np.asarray(reference, dtype=float), dt, rudder_limit_rad)
     if cycle is not None:
         events = [*events, cycle]
+    if isinstance(sea, SeaState) and hull is not None:
+        broken = model_validity(sea, hull[0], hull[1], np.unique(np.asarray(reference, dtype=float)))
+        if broken:
+            events = [*events, f"{SEA_VALIDITY}: {'; '.join(broken)}: the first-order wave-yaw model does not apply"]
     with np.errstate(over="ignore", invalid="ignore"):  # a blown-up state gives inf/NaN, reported by its event
         err = wrap_angles(reference - states[:, 2])
         util = utility_eq28(err, -states[:, 1])

@@ -237,4 +237,5 @@ def simulate(
         engine,
         hull=(ship.particulars.length_m, ship.particulars.speed_mps),
         rudder_limit_rad=float(rudder.max_angle_rad),
+        sea=disturbance,
     )

@@ -431,7 +431,7 @@ class SilShip:
             events.insert(0, f"{self._fail} (in {self._n_fail} control periods)")
         return build_result(
             X, ref, cmd, app, self.dt, scenario, self.spec.seed, cfg, diag, events, "sil", hull=self._hull,
-            rudder_limit_rad=float(self.spec.rudder.max_angle_rad),
+            rudder_limit_rad=float(self.spec.rudder.max_angle_rad), sea=self.spec.disturbance,
         )  # fmt: skip
 
 
