@@ -445,50 +445,41 @@ class LearnedController(Controller):
         self._dmax = UNLIMITED_SCALE_RAD if math.isinf(ctx.max_rudder_rad) else ctx.max_rudder_rad
         rate = ctx.max_rudder_rate_radps
         self.t_rev = 0.0 if math.isinf(rate) else 2.0 * self._dmax / rate
+        self._est = NomotoEstimator(self._p, self.tau_s, ctx.rudder_sign, ctx.max_rudder_rad)
         self.reset()
 
     # -- state ------------------------------------------------------------------------------------
+    @property
+    def theta(self) -> np.ndarray:
+        """The estimate [α', β', c'] in prime units (the adaptation module's, :class:`NomotoEstimator`)."""
+        return self._est.theta
+
+    @theta.setter
+    def theta(self, value: np.ndarray) -> None:
+        self._est.theta = value
+
+    @property
+    def P(self) -> np.ndarray:  # noqa: N802 - the covariance's usual name
+        """The estimate's covariance (3 × 3)."""
+        return self._est.P
+
+    @P.setter
+    def P(self, value: np.ndarray) -> None:  # noqa: N802
+        self._est.P = value
+
     def reset(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102 - deterministic: rng unused
-        self.theta, self.P = rls_init(self._p)
+        self._est.reset()
         self.begin_episode(rng)
 
     def begin_episode(self, rng: np.random.Generator | None = None) -> None:  # noqa: D102 - keeps the estimate
-        self._u_now = 0.0  # the applied effort now (the rudder starts midships)
-        self._uf = 0.0  # the lag-filtered effort
+        self._est.begin_episode()  # the rudder midships, the lag-filtered effort at 0
         self._ref = math.nan  # the running leg's set-point, and its course change
         self._step = 1.0
-        self._have_learn = False
-
-    def _effort(self, delta: float) -> float:
-        return self.context.rudder_sign * delta / self._dmax
 
     def learn(self, prev_obs: Observation, applied_rudder: float, utility: float, obs: Observation) -> dict:  # noqa: D102
-        u_end = self._effort(applied_rudder) if math.isfinite(applied_rudder) else self._u_now
-        u_mean = 0.5 * (self._u_now + u_end)
-        self._u_now = u_end
-        h = self.context.control_period_s  # (obs.t − prev_obs.t, without its rounding)
-        uf0 = self._uf
-        self._uf = float(
-            lag_step(np.float64(uf0), np.float64(u_mean), np.float64(h), np.float64(self.tau_s), self._p[9])
-        )
-        u_reg = 0.5 * (uf0 + self._uf)
-        if not self.cfg.learning or not (obs.t > prev_obs.t):
-            return {}
-        r0, r1 = prev_obs.yaw_rate, obs.yaw_rate
-        if not (math.isfinite(r0) and math.isfinite(r1)):
-            return {}
-        th, P = rls_step(
-            self.theta,
-            self.P,
-            np.float64(u_reg),
-            np.float64(r0),
-            np.float64(r1),
-            np.float64(h),
-            np.float64(self.tau_s),
-            self._p[7],
-        )
-        if np.all(np.isfinite(th)) and np.all(np.isfinite(P)):
-            self.theta, self.P = th, P
+        # the period is the control period (obs.t − prev_obs.t, without its rounding); frozen: the prior stays
+        learning = self.cfg.learning and obs.t > prev_obs.t
+        self._est.update(prev_obs.yaw_rate, obs.yaw_rate, applied_rudder, self.context.control_period_s, learning)
         return {}
 
     def act(self, obs: Observation) -> float:  # noqa: D102
@@ -502,7 +493,7 @@ class LearnedController(Controller):
         u = policy_effort(
             np.float64(obs.error),
             np.float64(obs.yaw_rate),
-            np.float64(self._u_now),
+            np.float64(self._est.u_now),
             a,
             b,
             c,

@@ -534,16 +534,12 @@ class MPCController(Controller):
         # the rudder has moved from self._delta to applied_rudder over the period just ended
         if self._nomoto:
             self.estimator.update(prev_obs.yaw_rate, obs.yaw_rate, applied_rudder, self.context.control_period_s)
-            self._since_update += 1
-            if self._qp is not None and self._since_update >= self.cfg.update_every:
-                F, G, _ = self._model()
-                self._qp.update_model(F, G)
-                self._since_update = 0
         elif self.cfg.adaptive:
             phi = np.array([prev_obs.sway, prev_obs.yaw_rate, self._delta, applied_rudder - self._delta]) / PHI_SCALE
             y = np.array([obs.sway, obs.yaw_rate, wrap_angle(obs.heading - prev_obs.heading)])
             c = self.cfg
             self.theta, self.P = rls_update(self.theta, self.P, phi, y, c.forgetting, c.max_covariance_trace)
+        if self.cfg.adaptive:  # the QP rebuilt from the identified model every update_every periods
             self._since_update += 1
             if self._qp is not None and self._since_update >= self.cfg.update_every:
                 F, G, _ = self._model()

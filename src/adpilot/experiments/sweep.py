@@ -43,7 +43,7 @@ from .. import __version__
 from ..errors import ConfigError, RunAbortedError, short_repr
 from ..io import json_clean
 from ..metrics import LEG_METRIC_NAMES, leg_metrics
-from ..sim.plant import MAX_SEED, is_limit_cycle, is_lost
+from ..sim.plant import MAX_SEED, SEA_VALIDITY, has_event, is_limit_cycle, is_lost
 from ..sim.spec import SPEC_KEYS, RunSpec, apply_overrides
 from .store import RunStore, trace_to_bytes
 
@@ -418,7 +418,7 @@ def run_sweep(
 
 SUMMARY_COLUMNS = (
     "point", "leg", "metric", "median", "p10", "p90", "n_valid", "n_runs", "n_failed", "n_diverged", "n_lost",
-    "n_limit_cycle",
+    "n_limit_cycle", "n_sea_invalid",
 )  # fmt: skip
 
 
@@ -444,6 +444,7 @@ def summary_rows(plan: SweepPlan, stored: list[dict[str, Any]]) -> list[dict[str
         n_div = sum(r["status"] == "diverged" for r in runs)
         n_lost = sum(is_lost(r) for r in runs)
         n_cycle = sum(is_limit_cycle(r) for r in runs)
+        n_invalid = sum(has_event(r, SEA_VALIDITY) for r in runs)
         for leg in range(n_legs):
             for m in LEG_METRIC_NAMES:
                 vals = [r["legs"][leg][m] for r in runs if len(r["legs"]) > leg]
@@ -462,6 +463,7 @@ def summary_rows(plan: SweepPlan, stored: list[dict[str, Any]]) -> list[dict[str
                     n_diverged=n_div,
                     n_lost=n_lost,
                     n_limit_cycle=n_cycle,
+                    n_sea_invalid=n_invalid,
                 )
                 rows.append(row)
     return rows

@@ -35,8 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_text, write_csv
-from ..sim.episode import SEA_VALIDITY
-from ..sim.plant import is_limit_cycle, is_lost
+from ..sim.plant import SEA_VALIDITY, has_event, is_limit_cycle, is_lost
 from .figures import plot_heatmap, plot_tradeoff
 
 __all__ = ["LEADERBOARD_COLUMNS", "cell_rows", "controller_lines", "sea_lines", "write_leaderboard"]
@@ -161,10 +160,10 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
         hrms = _median([m["heading_rms_deg"] for m in ms])
         n_failed = sum(r.get("status") == "failed" for r in mine)
         n_div = sum(r.get("status") == "diverged" for r in mine)
-        n_cf = sum(any(str(e).startswith("controller-failure") for e in r.get("events", [])) for r in mine)
+        n_cf = sum(has_event(r, "controller-failure") for r in mine)
         n_lost = sum(is_lost(r) for r in mine)
         n_cycle = sum(is_limit_cycle(r) for r in mine)
-        n_invalid = sum(any(str(e).startswith(SEA_VALIDITY) for e in r.get("events", []) or []) for r in mine)
+        n_invalid = sum(has_event(r, SEA_VALIDITY) for r in mine)
         hull = getattr(cell, "hull", None)
         # a run that settles faster than its cell's bound means a wrong bound: counted, and a test
         # holds it at 0. Faster by more than the bound's grid step per leg (the sampled problem's

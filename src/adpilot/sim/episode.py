@@ -37,7 +37,16 @@ from ..plant.sea import (
     wave_yaw_initial,
     wave_yaw_step,
 )
-from .plant import INTEGRATORS, Plant, check_run_size, discretise, end_event, limit_cycle_event, setpoint_schedule
+from .plant import (
+    INTEGRATORS,
+    SEA_VALIDITY,
+    Plant,
+    check_run_size,
+    discretise,
+    end_event,
+    limit_cycle_event,
+    setpoint_schedule,
+)
 from .result import SimResult, frozen_array
 from .scenarios import Scenario
 
@@ -427,10 +436,6 @@ class Episode:
         if n_run > 0:
             cmd[n_run], app[n_run] = cmd[n_run - 1], app[n_run - 1]
         return X, self.reference[: n_run + 1], cmd, app
-
-
-#: The words a sea-model-validity warning begins with (counted as ``runs_sea_invalid``).
-SEA_VALIDITY = "sea-model-validity"
 
 
 def build_result(

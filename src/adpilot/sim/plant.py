@@ -36,6 +36,7 @@ __all__ = [
     "MAX_YAW_RATE_PRIME",
     "NON_FINITE",
     "OUT_OF_RANGE",
+    "SEA_VALIDITY",
     "STOP_REASONS",
     "Plant",
     "check_run_size",
@@ -335,9 +336,18 @@ def limit_cycle_event(rudder: np.ndarray, reference: np.ndarray, dt: float, max_
     )
 
 
+#: The words a sea-model-validity warning begins with (:func:`adpilot.plant.sea.model_validity`).
+SEA_VALIDITY = "sea-model-validity"
+
+
+def has_event(run: dict, prefix: str) -> bool:
+    """True for a stored run (a mapping with ``events``) with an event that begins with ``prefix``."""
+    return any(str(e).startswith(prefix) for e in run.get("events", []) or [])
+
+
 def is_limit_cycle(run: dict) -> bool:
-    """True for a stored run (a mapping with ``events``) whose rudder limit-cycled (:func:`limit_cycle_event`)."""
-    return any(str(e).startswith("limit-cycle") for e in run.get("events", []) or [])
+    """True for a stored run whose rudder limit-cycled (:func:`limit_cycle_event`)."""
+    return has_event(run, "limit-cycle")
 
 
 #: What the engines do when a controller returns a non-finite command.
