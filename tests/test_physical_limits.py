@@ -31,6 +31,11 @@ def test_no_controller_reaches_90_before_48s(spec):
     fast = rudder_preset("fast")
     if spec == "hard-over":
         ctrl = HardOver(ControlContext(control_period_s=0.01, rudder_sign=-1.0, max_rudder_rad=fast.max_angle_rad))
+    elif spec == "lqg":  # designed for a sea state: the one for ss3
+        from adpilot.control.registry import controller_from_mapping
+        from adpilot.plant.ship import ShipModel
+
+        ctrl = controller_from_mapping({"type": "lqg", "control_period_s": 0.5, "sea": "ss3"}, ShipModel(), fast)
     else:
         ctrl = make_controller(spec, rudder=fast)
     r = simulate(ctrl, SCENARIOS["turn-90-long"], rudder=fast, disturbance=DISTURBANCE_PRESETS["none"])

@@ -300,7 +300,14 @@ COURSE_KEEPING_NAMES = (
     "rudder_rms_deg",
     "rudder_rate_rms_degps",
     "rudder_reversals_per_min",
+    "steering_cost",
 )
+#: λ of the steering criterion J = E[ψ̃²] + λ E[δ²] (Koyama 1967, as quoted by Fossen 2011 ch. 12;
+#: :mod:`adpilot.control.lqg` computes its limit J*).
+STEERING_LAMBDA = 0.1
+#: The steering criterion is averaged from this long after the leg's start [s]: the stationary cost
+#: the limit J* is, not the start from rest into the mean loads.
+STEERING_WARMUP_S = 60.0
 #: A rudder reversal is counted once the rudder has moved this far [deg] back from its last extreme.
 REVERSAL_DEADBAND_DEG = 0.1
 
@@ -371,7 +378,9 @@ def course_keeping(
         ``heading_mean_error_deg``: its mean (a standing error, e.g. a controller without integral
         action under wind); ``wave_yaw_rms_deg``; ``rudder_rms_deg``; ``rudder_rate_rms_degps``: RMS
         of dδ/dt (finite differences); ``rudder_reversals_per_min``: :func:`rudder_reversals` per
-        minute.
+        minute; ``steering_cost``: the steering criterion J = mean(ψ̃²) + λ mean(δ²) [rad²] of the
+        hull's low-frequency heading error ψ̃ (no wave yaw) and the rudder, λ = :data:`STEERING_LAMBDA`,
+        over the samples from :data:`STEERING_WARMUP_S` after the first (NaN if the leg is shorter).
     """
     t = np.asarray(t, dtype=float)
     psi = np.asarray(heading, dtype=float)
@@ -381,6 +390,9 @@ def course_keeping(
     span = float(t[-1] - t[0]) if t.size > 1 else 0.0
     dt = span / (t.size - 1) if t.size > 1 else math.nan
     rate = np.diff(d) / dt if t.size > 1 else np.array([math.nan])
+    late = t >= t[0] + STEERING_WARMUP_S if t.size else np.zeros(0, dtype=bool)
+    lf = np.remainder(setpoint - psi[late] + math.pi, 2.0 * math.pi) - math.pi
+    cost = float(np.mean(lf**2) + STEERING_LAMBDA * np.mean(d[late] ** 2)) if late.sum() > 1 else math.nan
     return {
         "heading_rms_deg": math.degrees(float(np.sqrt(np.mean(err**2)))),
         "heading_mean_error_deg": math.degrees(float(np.mean(err))),
@@ -388,6 +400,7 @@ def course_keeping(
         "rudder_rms_deg": math.degrees(float(np.sqrt(np.mean(d**2)))),
         "rudder_rate_rms_degps": math.degrees(float(np.sqrt(np.mean(rate**2)))),
         "rudder_reversals_per_min": rudder_reversals(d) * 60.0 / span if span > 0 else math.nan,
+        "steering_cost": cost,
     }
 
 

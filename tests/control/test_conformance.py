@@ -10,6 +10,8 @@ from adpilot.plant.actuator import rudder_preset
 NO_SIGN = {"adhdp-paper", "adhdp-cold", "parallel-paper", "adhdp-rl"}
 # the rudder rate as action needs a rate-limited rudder
 RATE_ACTION = {"adhdp-rl"}
+# the course-keeping limit's controller is designed for a sea state
+NEEDS_SEA = {"lqg"}
 
 
 @pytest.mark.parametrize("rudder", ["unlimited", "fast"])
@@ -18,6 +20,15 @@ def test_every_registered_controller_conforms(spec, rudder):
     R = rudder_preset(rudder)
     if spec in RATE_ACTION and rudder == "unlimited":
         with pytest.raises(ConfigError, match="rate limits"):
+            make_controller(spec, rudder=R)
+        return
+    if spec in NEEDS_SEA:  # designed for a sea: built for one
+        from adpilot.control.registry import controller_from_mapping
+        from adpilot.plant.ship import ShipModel
+
+        table = {"type": "lqg", "control_period_s": 0.5, "sea": "ss3"}
+        check_controller(lambda: controller_from_mapping(table, ShipModel(), R), check_sign=True)
+        with pytest.raises(ConfigError, match="sea"):
             make_controller(spec, rudder=R)
         return
     check_controller(lambda: make_controller(spec, rudder=R), check_sign=spec not in NO_SIGN)

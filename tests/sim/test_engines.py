@@ -13,7 +13,10 @@ pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not i
 
 #: families with a kernel (MPC runs on the reference engine by design: its QP is not compiled)
 # adhdp-rl (replay, markov observation) runs on the reference engine too (tests/control/test_adhdp_rl.py)
-PRESETS = sorted(p for p, (family, _, _) in CONTROLLER_PRESETS.items() if family != "mpc" and p != "adhdp-rl")
+# MPC and the LQG have no kernel (their engines' equivalence is the sea engines' test's: tests/sim/test_sea_engines.py)
+PRESETS = sorted(
+    p for p, (family, _, _) in CONTROLLER_PRESETS.items() if family not in ("mpc", "lqg") and p != "adhdp-rl"
+)
 RUDDERS = ("unlimited", "fast")
 
 

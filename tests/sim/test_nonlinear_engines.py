@@ -14,7 +14,10 @@ from tests.sim.test_engines import _close  # the same tolerance as the linear pl
 
 pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not installed")
 
-PRESETS = sorted(p for p, (family, _, _) in CONTROLLER_PRESETS.items() if family != "mpc" and p != "adhdp-rl")
+# MPC and the LQG have no kernel (their engines' equivalence is the sea engines' test's: tests/sim/test_sea_engines.py)
+PRESETS = sorted(
+    p for p, (family, _, _) in CONTROLLER_PRESETS.items() if family not in ("mpc", "lqg") and p != "adhdp-rl"
+)
 SHIPS = {"kvlcc2-mmg": "solas", "mariner-nl": "fast"}
 #: two legs long enough for the tanker to settle (the scenario's times are absolute seconds)
 TURN = {

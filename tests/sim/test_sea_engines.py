@@ -63,6 +63,13 @@ def test_engines_agree_with_each_wave_filter(hf, controller):
     _pin(_spec(controller, "kvlcc2-mmg", "ss4", hf))
 
 
+@needs_numba
+@pytest.mark.parametrize("sensors", ["ideal", "marine"])
+def test_engines_agree_for_the_lqg_on_the_raw_instruments(sensors):
+    spec = _spec("lqg", "paper", "ss5", scenario=Scenario("keep", ((0.0, 0.0),), 200.0))
+    _pin(spec.replace(**{"simulation.sensors": sensors}))
+
+
 def test_the_same_seed_gives_bit_identical_runs_and_another_seed_another_sea():
     a = run(_spec("pid-tuned", "paper", "ss5", "observer"))
     b = run(_spec("pid-tuned", "paper", "ss5", "observer"))
@@ -94,11 +101,16 @@ def test_the_current_moves_a_nonlinear_hulls_track():
     np.testing.assert_allclose(east.states[:, :4], still.states[:, :4], atol=1e-12)
 
 
-def test_the_observer_beats_no_filter_on_rudder_work_in_waves():
+@pytest.mark.parametrize(("hf", "factor"), [("observer", 1.0), ("observer-clairvoyant", 0.5)])
+def test_the_observer_beats_no_filter_on_rudder_work_in_waves(hf, factor):
+    # measured (paper hull, ss4, 300 s): rudder rate RMS 6.99 °/s unfiltered, under half behind the
+    # observer that knows hull and sea; behind the honest one (kinematic: pid-tuned has no model) 6.93,
+    # and a heading RMS 0.26° against 0.97° (a slower kinematic filter halves the rudder work but puts
+    # this loop into a hard-over limit cycle: see KINEMATIC_BANDWIDTH_FACTOR)
     keep = Scenario("keep", ((0.0, 0.0),), 300.0)
     raw = leg_metrics(run(_spec("pid-tuned", "paper", "ss4", "none", scenario=keep)))[0]
-    obs = leg_metrics(run(_spec("pid-tuned", "paper", "ss4", "observer", scenario=keep)))[0]
-    assert obs["rudder_rate_rms_degps"] < 0.5 * raw["rudder_rate_rms_degps"]
+    obs = leg_metrics(run(_spec("pid-tuned", "paper", "ss4", hf, scenario=keep)))[0]
+    assert obs["rudder_rate_rms_degps"] < factor * raw["rudder_rate_rms_degps"]
     assert obs["heading_rms_deg"] < raw["heading_rms_deg"]
 
 
@@ -112,7 +124,14 @@ def test_spec_round_trips_the_sea_and_the_filter():
 
 @needs_numba
 @pytest.mark.parametrize(
-    "ship, dist, hf", [("paper", "ss5", "observer"), ("kvlcc2-mmg", "ss4", "notch"), ("paper", "default", "none")]
+    "ship, dist, hf",
+    [
+        ("paper", "ss5", "observer"),
+        ("kvlcc2-mmg", "ss4", "notch"),
+        ("paper", "default", "none"),
+        ("paper", "ss5", "observer-clairvoyant"),
+        ("kvlcc2-mmg", "ss4", "notch-clairvoyant"),
+    ],
 )
 def test_the_segment_stepper_is_the_kernels_inner_loop(ship, dist, hf):
     # a kernel controller stepped period by period through advance_segment (the path of MPC and the
@@ -133,7 +152,7 @@ def test_the_segment_stepper_is_the_kernels_inner_loop(ship, dist, hf):
         integrator=spec.integrator,
         seed=spec.seed,
         heading_filter=spec.heading_filter,
-        episode=lambda *a: eng._CompiledEpisode(mod, *a),
+        episode=lambda *a, **kw: eng._CompiledEpisode(mod, *a, **kw),
         engine="compiled",
     )
     np.testing.assert_array_equal(stepped.states, whole.states)

@@ -23,7 +23,8 @@ def test_to_dict_from_dict_round_trips_through_toml(preset, rudder, tmp_path):
         with pytest.raises(ConfigError, match="rate limits"):
             RunSpec.create(preset, scenario="narrow-river-long", rudder=rudder)
         return
-    spec = RunSpec.create(preset, scenario="narrow-river-long", rudder=rudder, seed=2**63 - 1)
+    sea = {"disturbance": "ss3"} if preset == "lqg" else {}  # designed for a sea state
+    spec = RunSpec.create(preset, scenario="narrow-river-long", rudder=rudder, seed=2**63 - 1, **sea)
     f = tmp_path / "c.toml"
     f.write_text(dumps_toml(spec.to_dict()))
     back = RunSpec.from_dict(load_toml(f, "config"))

@@ -228,6 +228,25 @@ def test_the_wave_notch_passes_the_heading_as_its_frequency_response_says(ratio)
         assert amplitude < 0.02  # at the encounter frequency the wave yaw is gone
 
 
+@pytest.mark.parametrize("kind", ["notch", "observer"])
+def test_the_wave_filter_finds_the_wave_period_itself(kind):
+    # nobody types the wave period: a 2° wave yaw at 0.8 rad/s on a 10° course, the estimator (sampled
+    # every 0.5 s) finds its frequency from the heading alone and the filter takes the yaw out
+    from adpilot.control.wave_estimator import EST_OMEGA
+
+    period, w = 0.1, 0.8
+    ap, ctrl, _, _ = make(period=period, clock="heading", heading_rad=R(10), wave_filter=kind)
+    ap.engage(0.0)
+    rng = np.random.default_rng(0)
+    n = 6000  # ten minutes
+    phase = np.cumsum(w * period + 0.02 * rng.normal(size=n))  # a narrow band around w
+    for k in range(n):
+        ap.on_line(nmea.hdt("HE", R(10.0 + 2.0 * math.sin(phase[k])), 4), 0.0)
+    assert ap.wave[1][EST_OMEGA] == pytest.approx(w, rel=0.05)
+    seen = np.degrees(np.unwrap([o.heading for o in ctrl.seen[-1200:]])) - 10.0  # the last two minutes
+    assert np.sqrt(np.mean(seen**2)) < 0.25 * 2.0 / math.sqrt(2)  # the wave yaw down by 4× or more
+
+
 def test_a_notch_above_nyquist_is_refused():
     with pytest.raises(ConfigError) as e:
         make(period=0.5, wave_period_s=1.0)
@@ -273,6 +292,8 @@ def test_a_real_controller_sees_on_the_wire_what_it_sees_in_the_simulator():
         ({"heading_rad": math.inf}, "--heading-deg"),
         ({"clock": "sun"}, "--clock"),
         ({"wave_period_s": -1.0}, "--wave-period-s"),
+        ({"wave_filter": "kalman"}, "--wave-filter"),
+        ({"wave_filter": "notch", "wave_period_s": 8.0}, "--wave-filter"),
     ],
 )
 def test_bad_settings_name_their_flag(kw, field):

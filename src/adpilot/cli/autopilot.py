@@ -83,6 +83,7 @@ def cmd_autopilot(args: argparse.Namespace) -> int:
         engage=False,
         clock=args.clock,
         wave_period_s=args.wave_period_s,
+        wave_filter=args.wave_filter,
     )
     _, rng_ctrl, _ = spawn_generators(spec.seed, 3)
     controller = spec.build_controller()
@@ -155,7 +156,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument(
         "--wave-period-s",
         type=float,
-        help="the waves' encounter period [s]: a notch there on heading and rate (default: no filter)",
+        help="the waves' encounter period [s]: a fixed notch there on heading and rate (default: no filter)",
+    )
+    s.add_argument(
+        "--wave-filter",
+        default="none",
+        metavar="none|notch|observer",
+        help="a wave filter that estimates the encounter frequency from the heading itself: a notch there, or "
+        "the observer built from the controller's model (docs/sea.md; default none)",
     )
     s.add_argument("--talker", default="AP", help="talker ID of the rudder orders (default AP)")
     s.add_argument("--accept-talkers", metavar="LIST", help="accept only these talkers, e.g. HE,II,GP")

@@ -219,6 +219,8 @@ def _spec_from_args(args: argparse.Namespace):
             overrides[f"disturbance.{k}"] = getattr(args, k)
     if getattr(args, "heading_filter", None) is not None:
         args.flags["simulation.heading_filter"] = "--heading-filter"
+    if getattr(args, "sensors", None) is not None:
+        args.flags["simulation.sensors"] = "--sensors"
     data = {
         "controller": args.controller,
         "scenario": args.scenario,
@@ -230,6 +232,7 @@ def _spec_from_args(args: argparse.Namespace):
             "dt_s": args.dt,
             "time_scale": args.time_scale,
             **({"heading_filter": args.heading_filter} if getattr(args, "heading_filter", None) else {}),
+            **({"sensors": args.sensors} if getattr(args, "sensors", None) else {}),
         },
     }
     args.flags["simulation.time_scale"] = "--time-scale"

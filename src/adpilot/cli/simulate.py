@@ -39,6 +39,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     res = run(spec, args.engine)
     mode = "paper" if spec.rudder.unlimited else "realistic"
     meta = write_run(res, args.out, mode=mode, settling_band=args.settling_band)
+    if meta["clairvoyant"]:
+        print(f"CLAIRVOYANT: the {meta['heading_filter']} filter is built from the true hull and sea (docs/sea.md)")
     for leg in meta["legs"]:
         if leg.get("initial_deg") is not None and abs(leg["setpoint_deg"] - leg["initial_deg"]) < 1e-9:
             print(  # course keeping: no step to settle
@@ -79,8 +81,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     s.add_argument(
         "--heading-filter",
         default="none",
-        metavar="none|notch|observer",
-        help="wave filter between the compass and the controller (docs/sea.md; default none)",
+        metavar="none|notch|observer|notch-clairvoyant|observer-clairvoyant",
+        help="wave filter between the compass and the controller, the sea estimated from the compass and the "
+        "observer built from the controller's model; *-clairvoyant: from the true hull and sea, for studies "
+        "(docs/sea.md; default none)",
+    )
+    s.add_argument(
+        "--sensors",
+        default=None,
+        metavar="ideal|marine",
+        help="the compass and rate gyro: ideal (default) or marine (0.1°, 0.1° resolution, 0.05 °/s; docs/sea.md)",
     )
     s.add_argument("--dt", type=float, default=0.01, help="integration step [s] (default 0.01)")
     s.add_argument(

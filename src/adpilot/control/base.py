@@ -137,6 +137,17 @@ class Controller:
         """Learn from one transition (the only place parameters change); return diagnostics."""
         return {}
 
+    def filter_model(self) -> tuple[float, float] | None:
+        """The first-order Nomoto model (K [1/s], T [s]) the controller's design knows, or None.
+
+        What the honest wave observer in front of it is built from
+        (:mod:`adpilot.control.heading_filter`): a controller designed from a model gives that model
+        (its nominal one, or the prior of the one it identifies); one without a model gives None
+        and gets the kinematic filter. Never the run's plant unless the controller's design is
+        given it (``model = "known"``).
+        """
+        return None
+
     def config(self) -> dict[str, Any]:
         """The controller's resolved configuration (TOML-ready)."""
         return {"name": self.name}

@@ -389,6 +389,18 @@ class NomotoEstimator:
         a, b, c = physical_estimate(self.theta, np.float64(self.tau_s))
         return float(a), float(b), float(c)
 
+    def prior_nomoto(self) -> tuple[float, float] | None:
+        """The prior estimate as a first-order Nomoto model (K [1/s], T = 1/β [s]; T < 0 for an unstable prior).
+
+        None if β is 0 (no Nomoto form) or the prior is not finite.
+        """
+        th, _ = rls_init(self._p)
+        a, b, _ = physical_estimate(th, np.float64(self.tau_s))
+        a, b = float(a), float(b)
+        if not (math.isfinite(a) and math.isfinite(b) and b != 0.0):
+            return None
+        return a * self.rudder_sign / (self.dmax * b), 1.0 / b
+
 
 # ---------------------------------------------------------------------------------------------
 # the controller
@@ -447,6 +459,10 @@ class LearnedController(Controller):
         self.t_rev = 0.0 if math.isinf(rate) else 2.0 * self._dmax / rate
         self._est = NomotoEstimator(self._p, self.tau_s, ctx.rudder_sign, ctx.max_rudder_rad)
         self.reset()
+
+    def filter_model(self) -> tuple[float, float] | None:
+        """The prior of the model it identifies, as a first-order Nomoto model (K [1/s], T [s])."""
+        return self._est.prior_nomoto()
 
     # -- state ------------------------------------------------------------------------------------
     @property

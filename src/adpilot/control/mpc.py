@@ -475,6 +475,15 @@ class MPCController(Controller):
         self.reset()
 
     # --- model -----------------------------------------------------------------------------------
+    def filter_model(self) -> tuple[float, float] | None:
+        """Its prediction model as a first-order Nomoto model (K [1/s], T [s]): the prior if it adapts."""
+        if self._nomoto:
+            return self.estimator.prior_nomoto()
+        from ..plant.ship.model import nomoto_from_state_space
+
+        n = nomoto_from_state_space(self.A, self.B)
+        return (n.K, n.T) if math.isfinite(n.K) and math.isfinite(n.T) and n.T != 0.0 else None
+
     def _model(self) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
         if self._nomoto:
             est = self.estimator

@@ -169,6 +169,7 @@ class NomotoPIDController(PIDController):
         wn_max = design.hull_factor / ts.fastest_mode_s if math.isfinite(ts.fastest_mode_s) else math.inf
         if design.bandwidth_radps > 0.0:
             wn_min = wn_max = design.bandwidth_radps
+        self._model = (float(n.K), float(n.T))
         self._sched = (Ku, n.T, design.switching_factor * (t_rev + abs(n.T2)), design.zeta)
         self._sched += (design.switching_exponent, wn_min, max(wn_max, wn_min))
         kp, kd = scheduled_pd_gains(_TEN_DEG, *self._sched)
@@ -182,6 +183,10 @@ class NomotoPIDController(PIDController):
             name=design.name,
         )
         super().__init__(cfg, context)
+
+    def filter_model(self) -> tuple[float, float]:
+        """The first-order Nomoto model its gains are designed from (K [1/s], T [s])."""
+        return self._model
 
     def schedule(self) -> tuple[float, ...] | None:  # noqa: D102 - see PIDController
         return self._sched

@@ -280,6 +280,38 @@ def _build_pid_nomoto(params: dict[str, Any], ctx: ControlContext, ship: ShipMod
     return NomotoPIDController(config_from_mapping(NomotoPIDConfig, params, "controller"), ctx, ship)
 
 
+def _build_lqg(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
+    import math
+
+    from ..plant.disturbance import disturbance_from_mapping
+    from ..plant.sea import SeaState
+    from .lqg import DEFAULT_LAMBDA, LQGController, keeping_model, lqg_design
+
+    p = dict(params)
+    name = p.pop("name", "lqg")
+    sea = p.pop("sea", None)
+    lam = p.pop("lambda", DEFAULT_LAMBDA)
+    course = p.pop("course_deg", 0.0)
+    sensors = p.pop("sensors", "ideal")
+    if p:
+        k = sorted(p)[0]
+        raise ConfigError(f"controller.{k}", p[k], "unknown key; allowed: name, sea, lambda, course_deg, sensors")
+    if sea is None:
+        raise ConfigError("controller.sea", "none", "lqg is designed for a sea: give the run a sea-state disturbance")
+    sea = disturbance_from_mapping(sea, "controller.sea")
+    if not isinstance(sea, SeaState):
+        raise ConfigError("controller.sea", "white noise", "lqg is designed for a sea state (ss3 ... or a table)")
+    if isinstance(lam, bool) or not isinstance(lam, (int, float)) or not (math.isfinite(lam) and lam > 0.0):
+        raise ConfigError("controller.lambda", lam, "must be a finite number > 0 (the steering criterion's weight)")
+    if isinstance(course, bool) or not isinstance(course, (int, float)) or not math.isfinite(course):
+        raise ConfigError("controller.course_deg", course, "must be a finite heading [deg]")
+    model = keeping_model(ship, sea, math.radians(course), sensors)
+    design = lqg_design(model, float(lam), ctx.control_period_s, regularise=True)
+    ctrl = LQGController(design, ctx, name)
+    ctrl._table = {"sea": sea.to_dict(), "course_deg": float(course), "sensors": sensors}
+    return ctrl
+
+
 def _build_policy(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
     from .policy import policy_from_mapping
 
@@ -321,6 +353,7 @@ register_family("learned", _build_learned)
 register_spec_hook(_learned_hook)
 register_family("mpc", _build_mpc)
 register_family("pid-nomoto", _build_pid_nomoto)
+register_family("lqg", _build_lqg)
 register_family("policy", _build_policy)
 register_spec_hook(_policy_hook)
 register_family("rbf", _build_rbf)
@@ -393,6 +426,8 @@ CONTROLLER_PRESETS.update(
         # whatever the ship; that nominal model identified online
         # a PID designed at run time from the ship's own Nomoto model (control/pid_nomoto.py)
         "pid-nomoto": ("pid-nomoto", {"name": "pid-nomoto"}, 0.05),
+        # the course-keeping limit's controller: knows the hull and the sea (control/lqg.py)
+        "lqg": ("lqg", {"name": "lqg"}, 0.5),
         "mpc": ("mpc", {"name": "mpc", "model": "known"}, 0.5),
         "mpc-nominal": ("mpc", {"name": "mpc-nominal", "model": "nominal"}, 0.5),
         # identifies the ship as `learned` does (the first-order Nomoto estimate in prime units)

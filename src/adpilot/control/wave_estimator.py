@@ -21,8 +21,15 @@ faster than the steering (the high-pass cannot separate them otherwise: a small 
 sea), and a sea with two systems gives the stronger one's frequency. Measured on ten minutes of
 course keeping (pid-tuned, seed 0, h = 0.5 s) on the paper hull, `kvlcc2-mmg`, `mariner-nl`,
 `kvlcc2` and `ulcv-400` in ss3–ss6: the final estimate within 7.7 % of the sea's ω_e in 19 of 20
-cases, 12 % high on `ulcv-400` in ss6; it stays within 10 % after 80–570 s. It is not yet the
-observer's (the limits issue): the simulator's wave observer still takes the sea's ω_e.
+cases, 12 % high on `ulcv-400` in ss6; it stays within 10 % after 80–570 s.
+
+Besides ω̂_e it keeps the exponentially weighted variance of the high-passed heading (the same
+memory), the wave yaw's size as the compass shows it: with ω̂_e, the sea the honest wave filters of
+:mod:`adpilot.control.heading_filter` are designed for.
+
+The arithmetic is in pure scalar functions on flat arrays (:func:`estimator_params`,
+:func:`estimator_state`, :func:`estimator_step`) so that the compiled engine compiles the same
+code; :class:`EncounterFrequencyEstimator` wraps them.
 """
 
 from __future__ import annotations
@@ -31,9 +38,29 @@ import math
 
 import numpy as np
 
-from ..errors import check_finite_positive, check_in_range
+from ..errors import ConfigError, check_finite_positive, check_in_range
 
-__all__ = ["EncounterFrequencyEstimator", "highpass_coefficients"]
+__all__ = [
+    "ESTIMATOR_PERIOD_S",
+    "EST_OMEGA",
+    "EST_STATE_SIZE",
+    "EST_VAR",
+    "EncounterFrequencyEstimator",
+    "estimator_decimation",
+    "estimator_params",
+    "estimator_state",
+    "estimator_step",
+    "highpass_coefficients",
+]
+
+#: The sampling period the simulator's and the wire autopilot's estimator aims at [s]: the
+#: controller's period times the whole number nearest to this (at least 1). Short enough for waves
+#: up to ~6 rad/s, long enough that a resonance of 0.5–2 rad/s is far from z = 1 in the fit.
+ESTIMATOR_PERIOD_S = 0.5
+#: Size of the estimator's flat state (:func:`estimator_state`); where ω̂_e and the variance are.
+EST_STATE_SIZE = 28
+EST_OMEGA = 1
+EST_VAR = 27
 
 
 def highpass_coefficients(cutoff_radps: float, period_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -48,6 +75,140 @@ def highpass_coefficients(cutoff_radps: float, period_s: float) -> tuple[np.ndar
     b = np.array([k * k, -2.0 * k * k, k * k]) / a0
     a = np.array([a0, 2.0 * (wc * wc - k * k), k * k - math.sqrt(2.0) * wc * k + wc * wc]) / a0
     return b, a
+
+
+def estimator_decimation(control_period_s: float) -> int:
+    """How many control periods one estimator sample spans: round(:data:`ESTIMATOR_PERIOD_S` / period), ≥ 1."""
+    return max(1, round(ESTIMATOR_PERIOD_S / float(control_period_s)))
+
+
+def estimator_params(
+    period_s: float,
+    cutoff_radps: float = 0.3,
+    memory_s: float = 120.0,
+    initial_radps: float = 0.6,
+    min_radps: float = 0.05,
+    sections: int = 2,
+    ma_order: int = 1,
+) -> np.ndarray:
+    """The estimator's packed settings (validated; :class:`EncounterFrequencyEstimator` says what they mean).
+
+    Layout: [h, forgetting factor, min, max, b0, b1, b2, a1, a2, sections, ma order, initial].
+    """
+    h = check_finite_positive("period_s", period_s)
+    nyquist = math.pi / h
+    cutoff = check_in_range("cutoff_radps", cutoff_radps, 0.0, nyquist, lo_open=True, hi_open=True)
+    memory = check_finite_positive("memory_s", memory_s)
+    lo = check_in_range("min_radps", min_radps, 0.0, nyquist, lo_open=True, hi_open=True)
+    initial = check_in_range("initial_radps", initial_radps, lo, nyquist, hi_open=True)
+    if isinstance(sections, bool) or sections not in (1, 2):
+        raise ConfigError("sections", sections, "must be 1 or 2 (second-order sections of the high-pass)")
+    if isinstance(ma_order, bool) or ma_order not in (0, 1):
+        raise ConfigError("ma_order", ma_order, "must be 0 (an AR(2) fit) or 1 (ARMA(2, 1))")
+    b, a = highpass_coefficients(cutoff, h)
+    return np.array(
+        [h, math.exp(-h / memory), lo, nyquist * 0.999, b[0], b[1], b[2], a[1], a[2], sections, ma_order, initial]
+    )
+
+
+def estimator_state(par: np.ndarray) -> np.ndarray:
+    """A fresh state for ``par``: no samples, the initial estimate (layout in :func:`estimator_step`)."""
+    st = np.zeros(EST_STATE_SIZE)
+    h, initial, q = par[0], par[11], int(par[10])
+    st[1] = initial
+    st[3] = math.nan
+    r = 0.9
+    st[14] = 2.0 * r * math.cos(initial * h)
+    st[15] = -r * r
+    n = 2 + q
+    for i in range(n):
+        st[17 + 3 * i + i] = 1e3
+    return st
+
+
+def estimator_step(par, st, heading_rad: float) -> float:
+    """Take one compass heading [rad] into the state ``st``; return ω̂_e [rad/s] (module docstring).
+
+    ``st``: [samples, ω̂_e, unwrapped heading, previous heading, high-pass inputs (2 × 2) and
+    outputs (2 × 2), the high-passed heading's last two samples, θ = (a₁, a₂, c₁), P (3 × 3,
+    row-major), the last residual, the high-passed heading's variance [rad²]]. A non-finite
+    heading changes nothing.
+    """
+    if not math.isfinite(heading_rad):
+        return st[1]
+    if math.isnan(st[3]):
+        st[2] = heading_rad
+    else:
+        st[2] += (heading_rad - st[3] + math.pi) % (2.0 * math.pi) - math.pi
+    st[3] = heading_rad
+    x = st[2]
+    if st[0] == 0.0:  # start the high-pass at rest on the first heading (no step into it)
+        st[4] = x
+        st[5] = x
+    lam = par[1]
+    for s in range(int(par[9])):
+        i = 4 + 2 * s
+        o = 8 + 2 * s
+        yk = par[4] * x + par[5] * st[i] + par[6] * st[i + 1] - par[7] * st[o] - par[8] * st[o + 1]
+        st[i + 1] = st[i]
+        st[i] = x
+        st[o + 1] = st[o]
+        st[o] = yk
+        x = yk
+    y = x
+    y1 = st[12]
+    y2 = st[13]
+    st[13] = y1
+    st[12] = y
+    st[0] += 1.0
+    st[27] = lam * st[27] + (1.0 - lam) * y * y
+    if st[0] < 4.0:
+        return st[1]
+    q = int(par[10])
+    n = 2 + q
+    phi0 = y1
+    phi1 = y2
+    phi2 = st[26]
+    # P φ, φᵀ P φ
+    pp0 = st[17] * phi0 + st[18] * phi1 + (st[19] * phi2 if q else 0.0)
+    pp1 = st[20] * phi0 + st[21] * phi1 + (st[22] * phi2 if q else 0.0)
+    pp2 = (st[23] * phi0 + st[24] * phi1 + st[25] * phi2) if q else 0.0
+    denom = lam + phi0 * pp0 + phi1 * pp1 + phi2 * pp2
+    g0 = pp0 / denom
+    g1 = pp1 / denom
+    g2 = pp2 / denom
+    pred = st[14] * phi0 + st[15] * phi1 + (st[16] * phi2 if q else 0.0)
+    err = y - pred
+    st[14] += g0 * err
+    st[15] += g1 * err
+    if q:
+        st[16] += g2 * err
+        st[26] = y - (st[14] * phi0 + st[15] * phi1 + st[16] * phi2)  # the a-posteriori residual
+    g = (g0, g1, g2)
+    pv = (pp0, pp1, pp2)
+    tr = 0.0
+    for i in range(n):
+        for j in range(n):
+            st[17 + 3 * i + j] = (st[17 + 3 * i + j] - g[i] * pv[j]) / lam
+    for i in range(n):
+        for j in range(i + 1, n):
+            m = 0.5 * (st[17 + 3 * i + j] + st[17 + 3 * j + i])
+            st[17 + 3 * i + j] = m
+            st[17 + 3 * j + i] = m
+        tr += st[17 + 4 * i]
+    if tr > 1e6:  # no wind-up without excitation (a calm sea)
+        f = 1e6 / tr
+        for i in range(9):
+            st[17 + i] *= f
+    a1 = st[14]
+    a2 = st[15]
+    if a2 < 0.0:
+        r = math.sqrt(-a2)
+        c = a1 / (2.0 * r)
+        if -1.0 < c < 1.0:
+            w = math.acos(c) / par[0]
+            st[1] = min(max(w, par[2]), par[3])
+    return st[1]
 
 
 class EncounterFrequencyEstimator:
@@ -66,10 +227,10 @@ class EncounterFrequencyEstimator:
         The estimate before the fit has found a resonance [rad/s].
     min_radps : float
         The smallest estimate [rad/s].
-    sections : int
+    sections : {1, 2}
         Second-order sections of the high-pass (default 2: fourth order, so that the ship's own
         slow heading changes do not pull the fit below the waves' frequency).
-    ma_order : int
+    ma_order : {0, 1}
         The order of the moving-average part fitted with the AR(2) by extended least squares
         (default 1): the sampled wave yaw is an ARMA(2, 1) process, and a plain AR(2) fit of it is
         biased (measured: 10–25 % high on the sea states here).
@@ -85,72 +246,29 @@ class EncounterFrequencyEstimator:
         sections: int = 2,
         ma_order: int = 1,
     ) -> None:
-        self.h = check_finite_positive("period_s", period_s)
-        nyquist = math.pi / self.h
-        self.cutoff = check_in_range("cutoff_radps", cutoff_radps, 0.0, nyquist, lo_open=True, hi_open=True)
-        self.memory = check_finite_positive("memory_s", memory_s)
-        self.min = check_in_range("min_radps", min_radps, 0.0, nyquist, lo_open=True, hi_open=True)
-        self.initial = check_in_range("initial_radps", initial_radps, self.min, nyquist, hi_open=True)
-        self.b, self.a = highpass_coefficients(self.cutoff, self.h)
-        self.sections = int(sections)
-        self.q = int(ma_order)
-        self.lam = math.exp(-self.h / self.memory)
+        self.par = estimator_params(period_s, cutoff_radps, memory_s, initial_radps, min_radps, sections, ma_order)
+        self.h = float(self.par[0])
         self.reset()
 
     def reset(self) -> None:
         """Forget everything: no samples, the initial estimate."""
-        self.n = 0
-        self.omega = self.initial
-        self._unwrapped = 0.0
-        self._prev = math.nan
-        self._hx = [[0.0, 0.0] for _ in range(self.sections)]  # each section's last two inputs
-        self._hy = [[0.0, 0.0] for _ in range(self.sections)]  # and outputs
-        self._y = [0.0, 0.0]  # the high-passed heading's last two samples
-        r = 0.9
-        self.theta = np.concatenate([[2.0 * r * math.cos(self.initial * self.h), -r * r], np.zeros(self.q)])
-        self.P = np.eye(2 + self.q) * 1e3
-        self._e = [0.0] * self.q  # the last residuals (the MA part's regressors: extended least squares)
+        self.state = estimator_state(self.par)
+
+    @property
+    def omega(self) -> float:
+        """ω̂_e now [rad/s]."""
+        return float(self.state[EST_OMEGA])
+
+    @property
+    def wave_yaw_std_rad(self) -> float:
+        """The high-passed heading's standard deviation now [rad] (the wave yaw the compass shows)."""
+        return math.sqrt(self.state[EST_VAR])
+
+    @property
+    def n(self) -> int:
+        """Headings taken since the last reset."""
+        return int(self.state[0])
 
     def update(self, heading_rad: float) -> float:
         """Take one compass heading [rad]; return ω̂_e [rad/s] (the previous estimate for a non-finite heading)."""
-        if not math.isfinite(heading_rad):
-            return self.omega
-        if math.isnan(self._prev):
-            self._unwrapped = heading_rad
-        else:
-            self._unwrapped += (heading_rad - self._prev + math.pi) % (2.0 * math.pi) - math.pi
-        self._prev = heading_rad
-        x = self._unwrapped
-        if self.n == 0:  # start the high-pass at rest on the first heading (no step into it)
-            self._hx[0] = [x, x]
-        b, a = self.b, self.a
-        for hx, hy in zip(self._hx, self._hy, strict=True):
-            yk = b[0] * x + b[1] * hx[0] + b[2] * hx[1] - a[1] * hy[0] - a[2] * hy[1]
-            hx[1], hx[0] = hx[0], x
-            hy[1], hy[0] = hy[0], yk
-            x = yk
-        y = x
-        y1, y2 = self._y
-        self._y = [y, y1]
-        self.n += 1
-        if self.n < 4:
-            return self.omega
-        phi = np.array([y1, y2, *self._e])
-        Pphi = self.P @ phi
-        denom = self.lam + float(phi @ Pphi)
-        K = Pphi / denom
-        self.theta = self.theta + K * (y - float(self.theta @ phi))
-        if self.q:  # the a-posteriori residual
-            self._e = [y - float(self.theta @ phi), *self._e[:-1]]
-        self.P = (self.P - np.outer(K, Pphi)) / self.lam
-        self.P = 0.5 * (self.P + self.P.T)
-        if np.trace(self.P) > 1e6:  # no wind-up without excitation (a calm sea)
-            self.P *= 1e6 / np.trace(self.P)
-        a1, a2 = float(self.theta[0]), float(self.theta[1])
-        if a2 < 0.0:
-            r = math.sqrt(-a2)
-            c = a1 / (2.0 * r)
-            if -1.0 < c < 1.0:
-                w = math.acos(c) / self.h
-                self.omega = min(max(w, self.min), math.pi / self.h * 0.999)
-        return self.omega
+        return float(estimator_step(self.par, self.state, float(heading_rad)))

@@ -548,17 +548,20 @@ def benchmark(
     t_bounds = time.monotonic() - t0  # bounds and tunes now share one pool: this is both
     tables = cell_pid_tables(out, cells, workers=workers, quiet=quiet, done=done_t) if "pid-cell" in controllers else {}
     t_tune = time.monotonic() - t0 - t_bounds
-    plan = benchmark_plan(cells, controllers, n, tables, SEA_SEEDS if seeds is None and SEA_SEEDS < n else None)
+    sea_n = None if seeds is not None else (min(SEA_SEEDS, n) if quick else SEA_SEEDS)
+    plan = benchmark_plan(cells, controllers, n, tables, sea_n if sea_n != n else None)
     s = run_sweep(plan, out, engine=engine, workers=workers, dask=dask, quiet=quiet)
     keys = {spec.key(): p for p, spec in plan.runs()}
     with RunStore(out / "runs.sqlite", create=False) as store:
         stored = [r for r in store.runs(keys) if r["run_key"] in keys]
-    files = write_leaderboard(out, plan, stored, bounds, cells)
+    from .keeping_limit import cell_limits
+
+    files = write_leaderboard(out, plan, stored, bounds, cells, limits=cell_limits(cells))
     elapsed = time.monotonic() - t0
     summary = {
         "quick": quick,
         "seeds": n,
-        "sea_seeds": min(n, SEA_SEEDS) if seeds is None else n,
+        "sea_seeds": sea_n if sea_n is not None else n,
         "cells": len(cells),
         "controllers": list(controllers),
         "runs": s["runs"],

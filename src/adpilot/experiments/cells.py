@@ -66,7 +66,7 @@ FLEET_DISTURBANCES = ("default", "none")
 #: time, 100 000 steps on the 6 m USV) is the smaller of SEA_SEEDS and those, unless --seeds is given.
 SEEDS = 5
 QUICK_SEEDS = 2
-SEA_SEEDS = 3
+SEA_SEEDS = 10
 
 
 def _turn(name: str, deg: float) -> Scenario:
@@ -109,7 +109,7 @@ BENCH_FLEET = (*FLEET, *NONLINEAR_FLEET)
 #: The sea-state axis (issue 18): these sea states, on these hulls (small, medium, large; linear and
 #: nonlinear), these manoeuvres: ten minutes of course keeping, and the 90° course change.
 SEA_STATES = ("calm", "ss3", "ss5")
-SEA_FLEET = ("paper", "usv-6", "kvlcc2-mmg", "mariner-nl")
+SEA_FLEET = ("paper", "usv-6", "kvlcc2", "ulcv-400", "kvlcc2-mmg", "mariner-nl")
 #: Course keeping lasts ten minutes of real time on every hull (the waves' periods are the sea's, not
 #: the ship's); the course change is the calm cells' ``stbd-90`` (in the ship's time).
 KEEP_S = 600.0
@@ -347,13 +347,17 @@ def bench_spec(controller: Any, scenario: Scenario, ship: str | BenchShip, seed:
         dt_s=BENCH_DT_S,
         time_scale=hull.time_scale,
         seed=seed,
-        **({"heading_filter": SEA_HEADING_FILTER} if waves else {}),
+        **({"heading_filter": SEA_HEADING_FILTER, "sensors": SEA_SENSORS} if waves else {}),
     )
 
 
 #: The wave filter every controller gets in a sea state with waves (docs/sea.md: so that no baseline is
-#: scored for chasing the first-order wave yaw).
+#: scored for chasing the first-order wave yaw): the honest one, from the controller's own model and
+#: a sea estimated from the compass.
 SEA_HEADING_FILTER = "observer"
+#: The instruments of the sea cells (:mod:`adpilot.plant.sensors`): the course-keeping limit J* is
+#: computed for them.
+SEA_SENSORS = "marine"
 
 
 def sea_cells(quick: bool = False, ships: list[BenchShip] | None = None) -> list[BenchCell]:

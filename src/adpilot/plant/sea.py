@@ -410,14 +410,26 @@ class SeaState:
         }
 
 
-def _wmo(name: str, hs: float, tp: float, wind_kn: float) -> SeaState:
-    return SeaState(name, hs_m=hs, tp_s=tp, wind_speed_mps=wind_kn * 0.514444, current_speed_mps=0.5)
+#: The sea-state table gives its winds at 19.5 m above the sea; the loads (Blendermann) and the gusts
+#: (Davenport) take the 10 m wind. The 1/7 power law of the wind profile over the open sea (a stated
+#: modelling choice; the log law with z₀ ≈ 0.2 mm gives 0.94): U₁₀ = U₁₉.₅ (10 / 19.5)^(1/7) = 0.909 U₁₉.₅.
+WIND_19_5_TO_10 = (10.0 / 19.5) ** (1.0 / 7.0)
+
+
+def _wmo(name: str, hs: float, tp: float, wind_kn_19_5: float) -> SeaState:
+    wind = wind_kn_19_5 * 0.514444 * WIND_19_5_TO_10
+    return SeaState(name, hs_m=hs, tp_s=tp, wind_speed_mps=round(wind, 6), current_speed_mps=0.5)
 
 
 #: Sea-state presets. ``calm``: nothing. ``ss3``–``ss6``: the WMO sea-state code's H_s band
 #: centres with the most probable modal period and the mean wind of the open-ocean table of
-#: Lee & Bales (1984) / NATO STANAG 4194, waves and wind from 30° off the starboard bow of a ship
-#: heading north, a 0.5 m/s current setting east (docs/sea.md).
+#: Lee & Bales (1984) / NATO STANAG 4194 (its 19.5 m winds brought to 10 m: :data:`WIND_19_5_TO_10`),
+#: waves and wind from 30° off the starboard bow of a ship heading north, a 0.5 m/s current setting
+#: east (docs/sea.md). The JONSWAP peak factor is γ = 3.3, the JONSWAP mean (Hasselmann et al. 1973):
+#: DNV-RP-C205's own rule (γ from T_p/√H_s) gives γ = 1, a Pierson–Moskowitz sea, for all four; we
+#: keep 3.3 because the wave-yaw filter's damping λ = 0.1 is Fossen's fit to that shape (0.26 would
+#: be PM's), a choice that makes the wave yaw narrower-band, and so easier to filter, than a fully
+#: developed sea.
 SEA_PRESETS: dict[str, SeaState] = {
     "calm": SeaState("calm"),
     "ss3": _wmo("ss3", 0.88, 7.5, 13.5),

@@ -71,6 +71,11 @@ LEADERBOARD_COLUMNS = (
     "rudder_rate_rms_degps_median",
     "rudder_reversals_per_min_median",
     "rudder_travel_deg_per_min_median",
+    "keep_J_star",
+    "keep_J_ratio_median",
+    "keep_J_ratio_p90",
+    "keep_J_ratio_worst",
+    "keep_limit_linearised",
 )
 
 #: The course-keeping quantities of a run (medians per cell; :func:`adpilot.metrics.course_keeping`).
@@ -140,8 +145,25 @@ def _outcome(n_failed: int, n_diverged: int, n: int) -> str:
     return "diverged" if 2 * (n_failed + n_diverged) > n else ""
 
 
-def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cells) -> list[dict[str, Any]]:
-    """One row per (controller, cell) with the medians of :data:`LEADERBOARD_COLUMNS`."""
+def _steering_ratio(run: dict[str, Any], j_star: float) -> float:
+    """A course-keeping run's steering cost ÷ J* (∞ for a run that did not end normally)."""
+    legs = run.get("legs") or []
+    if run.get("status") != "ok" or not legs:
+        return math.inf
+    j = legs[0].get("steering_cost", math.nan)
+    return j / j_star if j is not None and j_star > 0 else math.nan
+
+
+def cell_rows(
+    plan, stored: list[dict[str, Any]], bounds: dict[str, float], cells, limits: dict[str, Any] | None = None
+) -> list[dict[str, Any]]:
+    """One row per (controller, cell) with the medians of :data:`LEADERBOARD_COLUMNS`.
+
+    ``limits``: J* of the course-keeping cells (:func:`adpilot.experiments.keeping_limit.cell_limits`),
+    by cell name; each run's steering cost is divided by it (``keep_J_ratio_*``; ∞ for a run that
+    failed, diverged or was lost).
+    """
+    limits = limits or {}
     by_cell = {c.name: c for c in cells}
     runs: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in stored:
@@ -165,6 +187,8 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
         n_cycle = sum(is_limit_cycle(r) for r in mine)
         n_invalid = sum(has_event(r, SEA_VALIDITY) for r in mine)
         hull = getattr(cell, "hull", None)
+        lim = limits.get(cell.name) if keeping else None
+        jr = [_steering_ratio(r, lim["J"]) for r in mine] if lim is not None else []
         # a run that settles faster than its cell's bound means a wrong bound: counted, and a test
         # holds it at 0. Faster by more than the bound's grid step per leg (the sampled problem's
         # resolution): the sum over the legs against the cell's summed bound, and the first leg
@@ -212,6 +236,12 @@ def cell_rows(plan, stored: list[dict[str, Any]], bounds: dict[str, float], cell
                 "sea": getattr(cell, "sea", None) or "",
                 "heading_rms_deg_median": hrms,
                 **{f"{k}_median": _median([m[k] for m in ms]) for k in KEEPING[1:]},
+                "keep_J_star": lim["J"] if lim is not None else math.nan,
+                "keep_J_ratio_median": _median(jr),
+                "keep_J_ratio_p90": _pct(jr, 90) if jr else math.nan,
+                "keep_J_ratio_worst": max(jr) if jr else math.nan,
+                "keep_limit_linearised": bool(lim["linearised"]) if lim is not None else "",
+                "_keep_J_ratios": jr,
                 "_keeping": keeping,
                 "_outcome": _outcome(n_failed, n_div, len(mine)),
                 "_cap": sum(cell.windows_s()) / bsum if bsum > 0 else math.nan,
@@ -285,6 +315,10 @@ def sea_lines(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             }
             for k in KEEPING:
                 line[k] = _median([r[f"{k}_median"] for r in keep])
+            jr = [x for r in keep for x in r.get("_keep_J_ratios", [])]
+            line["keep_J_ratio_median"] = _median(jr)
+            line["keep_J_ratio_p90"] = _pct(jr, 90) if jr else math.nan
+            line["keep_J_ratio_worst"] = max(jr) if jr else math.nan
             out.append(line)
     return out
 
@@ -298,6 +332,11 @@ def _fmt_ratio(x: float) -> str:
     return "∞" if math.isinf(x) else ("–" if math.isnan(x) else f"{x:.2f}")
 
 
+def _fmt_j(x: float) -> str:
+    """J ÷ J*: three significant figures (it spans 1 to 10⁴)."""
+    return "∞" if math.isinf(x) else ("–" if math.isnan(x) else f"{x:.3g}")
+
+
 def _mark(r: dict[str, Any]) -> str:
     if r.get("_outcome"):
         return {"failed": "F", "diverged": "D"}[r["_outcome"]]
@@ -306,9 +345,11 @@ def _mark(r: dict[str, Any]) -> str:
     return "×" if r["overshoot_pct_median"] > OVERSHOOT_LIMIT_PCT else ""
 
 
-def write_leaderboard(out: Path, plan, stored: list[dict[str, Any]], bounds: dict[str, float], cells) -> list[str]:
+def write_leaderboard(
+    out: Path, plan, stored: list[dict[str, Any]], bounds: dict[str, float], cells, limits: dict[str, Any] | None = None
+) -> list[str]:
     """Write leaderboard.md/.csv, controllers.csv, heatmap.png and heatmap.csv into ``out``; return the names."""
-    rows = cell_rows(plan, stored, bounds, cells)
+    rows = cell_rows(plan, stored, bounds, cells, limits)
     lines = controller_lines(rows)
     write_csv(out / "leaderboard.csv", LEADERBOARD_COLUMNS, ([_csv(r[c]) for c in LEADERBOARD_COLUMNS] for r in rows))
     cols = (
@@ -466,6 +507,9 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
         "change_unsettled_cells",
         "change_cells",
         *KEEPING,
+        "keep_J_ratio_median",
+        "keep_J_ratio_p90",
+        "keep_J_ratio_worst",
         "keep_cells",
         "runs",
         "runs_failed",
@@ -486,18 +530,25 @@ def _sea_markdown(out: Path, rows, names: list[str], sea_cells, by, n_seeds: int
         f"{n_seeds} seeds each: "
         "the 90° course change (settling ÷ the calm-water bound, ±2 % of the hull's low-frequency heading) and ten "
         "minutes of course keeping (the compass heading's error RMS, and the rudder's work). In waves every "
-        "controller sees the heading through the wave observer (docs/sea.md).",
+        "controller sees the heading through the wave observer: built from the controller's own model (a "
+        "kinematic one for a controller without a model) and a sea estimated from the compass, never the "
+        "true hull or sea (docs/sea.md). The instruments are the marine ones (docs/sea.md). Keeping is also "
+        "scored by the steering criterion J = E[ψ̃²] + 0.1 E[δ²] after the first minute, divided by the "
+        "course-keeping limit J* of the hull in that sea (the LQG optimum, docs/sea.md; on a nonlinear hull its "
+        "linearisation's, which is no bound): the median, p90 and worst over every run (∞: a run that failed).",
         "",
-        "| controller | sea | 90° change: settling ÷ bound (geomean) | keeping: heading RMS [°] "
-        "| rudder rate RMS [°/s] | reversals / min | travel [°/min] "
+        "| controller | sea | 90° change: settling ÷ bound (geomean) | keeping: J ÷ J* median / p90 / worst "
+        "| heading RMS [°] | rudder rate RMS [°/s] | reversals / min | travel [°/min] "
         "| runs failed / diverged (lost) / with controller failures / limit-cycling / outside the sea model |",
-        "|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for sea in seas:
         for d in sorted((d for d in lines if d["sea"] == sea), key=lambda d: d["heading_rms_deg"]):
             unsettled = f" ({d['change_unsettled_cells']} ∞)" if d["change_unsettled_cells"] else ""
             md.append(
                 f"| `{d['controller']}` | {sea} | {_fmt(d['change_geomean_ratio'], 3)}{unsettled} "
+                f"| {_fmt_j(d['keep_J_ratio_median'])} / {_fmt_j(d['keep_J_ratio_p90'])} "
+                f"/ {_fmt_j(d['keep_J_ratio_worst'])} "
                 f"| {_fmt(d['heading_rms_deg'], 3)} | {_fmt(d['rudder_rate_rms_degps'])} "
                 f"| {_fmt(d['rudder_reversals_per_min'], 1)} | {_fmt(d['rudder_travel_deg_per_min'], 0)} "
                 f"| {d['runs_failed']} / {d['runs_diverged']} ({d['runs_lost']}) / {d['runs_controller_failure']} "

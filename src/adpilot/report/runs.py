@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..control.heading_filter import CLAIRVOYANT_FILTERS
 from ..io import atomic_write_text, dumps_toml, write_csv, write_json
 from ..metrics import leg_metrics
 from .figures import plot_run
@@ -55,6 +56,8 @@ def write_run(result, out: str | Path, *, mode: str, settling_band: float = 0.02
         "rudder": result.config["rudder"]["name"],
         "seed": result.seed,
         "settling_band": settling_band,
+        "heading_filter": result.config.get("simulation", {}).get("heading_filter", "none"),
+        "clairvoyant": result.config.get("simulation", {}).get("heading_filter", "none") in CLAIRVOYANT_FILTERS,
         "events": list(result.events),
         "legs": legs,
     }
@@ -65,6 +68,8 @@ def write_run(result, out: str | Path, *, mode: str, settling_band: float = 0.02
     cfg["mode"] = {"name": mode, "settling_band": settling_band}
     atomic_write_text(out / "config.toml", dumps_toml(cfg))
     title = f"{meta['controller']} on {meta['scenario']}, rudder {meta['rudder']} ({mode} mode), seed {result.seed}"
+    if meta["clairvoyant"]:
+        title += f", CLAIRVOYANT {meta['heading_filter']}"
     plot_run(result, out / "figure.png", title=title)
     return meta
 

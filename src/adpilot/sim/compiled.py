@@ -34,12 +34,21 @@ import numpy as np
 
 from ..control.adhdp import schedule_at
 from ..control.base import utility_eq28, wrap_angle
-from ..control.heading_filter import NOTCH_ZETA, biquad_step, notch_coefficients, notch_frequency, observer_step
+from ..control.heading_filter import (
+    NOTCH_ZETA,
+    biquad_step,
+    notch_coefficients,
+    notch_frequency,
+    observer_step,
+    schedule_index,
+)
 from ..control.parallel import SELECTION_RULES, select_rudder_code
 from ..control.pid import pid_step
 from ..control.pid_nomoto import scheduled_pd_gains
+from ..control.wave_estimator import EST_OMEGA, EST_VAR, estimator_step
 from ..plant.actuator import actuator_step
 from ..plant.sea import sea_rates, wave_yaw_step
+from ..plant.sensors import measured
 from ..plant.ship.abkowitz import abkowitz_rates
 from ..plant.ship.mmg import mmg_rates
 from ..plant.ship.nonlinear import kinematics
@@ -66,8 +75,10 @@ def _drop_stale_cache() -> None:
         "adpilot.control.parallel",
         "adpilot.control.pid",
         "adpilot.control.pid_nomoto",
+        "adpilot.control.wave_estimator",
         "adpilot.plant.actuator",
         "adpilot.plant.sea",
+        "adpilot.plant.sensors",
         "adpilot.plant.ship.abkowitz",
         "adpilot.plant.ship.mmg",
         "adpilot.plant.ship.nonlinear",
@@ -122,6 +133,9 @@ _biquad = _jit(biquad_step)
 _notch_coef = _jit(notch_coefficients)
 _notch_freq = _jit(notch_frequency)
 _obs_step = _jit(observer_step)
+_est_step = _jit(estimator_step)
+_measured = _jit(measured)
+_sched_index = _jit(schedule_index)
 
 #: controller family → kernel code
 FAMILIES = {"pid": 0, "adhdp": 1, "rbf": 2, "parallel": 3}
@@ -462,6 +476,13 @@ def run_kernel(
     wy_out,
     obs_refs,
     obs_mats,
+    est_par,
+    est,
+    est_dec,
+    sched,
+    sens_on,
+    sens,
+    sres,
 ):
     """One episode. Fills X (n+1, 3 or 6), cmd_out, app_out (n+1), diag and info; returns (n_run, stop, n_learn, div_k).
 
@@ -472,7 +493,11 @@ def run_kernel(
     the ZOH noise matrix ``gw`` and the wave filter's initial [x1, x2, ψ_w, ψ̇_w] ``wave0``; the wave
     yaw goes to ``wy_out``; ``hf`` = 1 puts the notch of :mod:`adpilot.control.heading_filter` between
     the compass and the controller, ``hf`` = 2 the observer (one packed filter per set-point value:
-    ``obs_refs``, ``obs_mats``).
+    ``obs_refs``, ``obs_mats``): the clairvoyant filters. ``hf`` = 3 (notch) or 4 (observer): the
+    honest ones (:func:`adpilot.control.heading_filter.honest_filter_step`), the estimator's settings
+    ``est_par`` and state ``est`` updated every ``est_dec`` control periods, the observer's
+    schedule ``sched``. ``sens_on``: the instruments' noise ``sens`` (per control instant) and the
+    compass resolution ``sres`` (:mod:`adpilot.plant.sensors`).
 
     ``stop`` is 1 for a non-finite state (0: ran to the end); ``info`` gets [the leg's target at the
     stop, failed control periods, first failed step, control periods, the first range code
@@ -557,6 +582,7 @@ def run_kernel(
     fc = np.zeros(5)
     f_init = False
     ref_f = math.nan
+    fc_w = math.nan
     u0 = sp[30]
     while k < n:
         rk = ref[k]
@@ -580,6 +606,9 @@ def run_kernel(
         if sea_on:
             psim = psi + wyk
             rm = r + wrk
+        if sens_on:  # adpilot.plant.sensors: the instruments' noise and resolution
+            psim, rm = _measured(psim, rm, sens[k // m, 0], sens[k // m, 1], sres)
+        if sea_on:
             if notch:  # adpilot.sim.episode.Episode._measure
                 if not f_init:
                     for i in range(4):
@@ -603,6 +632,29 @@ def run_kernel(
                 _obs_step(obs_mats[io], xh, psim, applied, k == 0)
                 psim = xh[2]
                 rm = xh[3]
+        if hf >= 3:  # adpilot.control.heading_filter.honest_filter_step
+            if (k // m) % est_dec == 0:
+                _est_step(est_par, est, psim)
+            west = est[EST_OMEGA]
+            if hf == 4:
+                _obs_step(sched[_sched_index(west, math.sqrt(est[EST_VAR]))], xh, psim, applied, k == 0)
+                psim = xh[2]
+                rm = xh[3]
+            else:
+                if k == 0:
+                    for i in range(4):
+                        fh[i] = psim
+                        fr[i] = rm
+                if west != fc_w:
+                    c0, c1, c2, c3, c4 = _notch_coef(west, NOTCH_ZETA, tc)
+                    fc[0] = c0
+                    fc[1] = c1
+                    fc[2] = c2
+                    fc[3] = c3
+                    fc[4] = c4
+                    fc_w = west
+                psim = _biquad(fc, fh, psim)
+                rm = _biquad(fc, fr, rm)
         e = _wrap(rk - psim)
         ed = -rm
         if have_prev:

@@ -24,12 +24,15 @@ from typing import Any
 import numpy as np
 
 from ..control.base import Controller
+from ..control.heading_filter import FILTER_CODES, honest_filter
+from ..control.wave_estimator import EST_STATE_SIZE
 from ..errors import ConfigError
 from ..plant.actuator import RudderLimits
 from ..plant.disturbance import WhiteNoise
+from ..plant.sensors import sensor_noise
 from ..plant.ship.model import ShipModel
 from .episode import Episode, build_result, prepare
-from .plant import NON_FINITE, failure_event, state_limits, stop_event
+from .plant import NON_FINITE, failure_event, spawn_generators, state_limits, stop_event
 from .reference import loop_parts, run_config, simulate
 from .result import SimResult
 from .scenarios import Scenario
@@ -105,8 +108,8 @@ class _CompiledEpisode(Episode):
     commands (the inner loop of the compiled engine: the same arithmetic as its episodes).
     """
 
-    def __init__(self, mod, *args) -> None:
-        super().__init__(*args)
+    def __init__(self, mod, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
         self._mod = mod
         n, nl = self.n, self.extra is not None
         X = np.zeros((n + 1, 6 if nl else 3))
@@ -179,6 +182,7 @@ def simulate_compiled(
     reset_controller: bool = True,
     config: dict[str, Any] | None = None,
     heading_filter: str = "none",
+    sensors: str = "ideal",
 ) -> SimResult:
     """:func:`~adpilot.sim.reference.simulate` on the compiled engine (same arguments, same result to ~1e-12).
 
@@ -211,7 +215,8 @@ def simulate_compiled(
             reset_controller=reset_controller,
             config=config,
             heading_filter=heading_filter,
-            episode=(lambda *a: _CompiledEpisode(stepper, *a)) if stepper is not None else None,
+            sensors=sensors,
+            episode=(lambda *a, **kw: _CompiledEpisode(stepper, *a, **kw)) if stepper is not None else None,
             engine="compiled" if stepper is not None else "python",
         )
     from .episode import check_heading_filter
@@ -255,11 +260,19 @@ def simulate_compiled(
         from ..plant.sea import SEA_LAYOUT
 
         sp, sig, gw = np.zeros(len(SEA_LAYOUT)), np.zeros((1, 3)), np.zeros((3, 3))
+    tc = controller.context.control_period_s
     obs_refs, obs_mats = np.zeros(1), np.zeros((1, 35))
-    if heading_filter == "observer" and sea is not None and sp[0] != 0.0:
+    if heading_filter == "observer-clairvoyant" and sea is not None and sp[0] != 0.0:
         from .episode import observer_table
 
-        obs_refs, obs_mats = observer_table(ship, sp, pre.reference, controller.context.control_period_s)
+        obs_refs, obs_mats = observer_table(ship, sp, pre.reference, tc)
+    sens_noise, sres = sensor_noise(
+        sensors, n // pre.m + 2, spawn_generators(seed, 3)[2] if sensors != "ideal" else None
+    )
+    est_dec, est_par, est, sched = 1, np.zeros(12), np.zeros(EST_STATE_SIZE), np.zeros((1, 35))
+    if heading_filter in ("notch", "observer"):  # the honest filters (heading_filter.honest_filter_step)
+        est_par, est, est_dec, s, *_ = honest_filter(heading_filter, tc, controller.filter_model())
+        sched = s if s is not None else sched
     n_run, stop, n_learn, div_k = mod.run_kernel(
         p["fam"],
         p["sign"],
@@ -311,10 +324,17 @@ def simulate_compiled(
         sig,
         gw,
         wave0,
-        {"none": 0, "notch": 1, "observer": 2}[heading_filter],
+        FILTER_CODES[heading_filter],
         wy,
         obs_refs,
         obs_mats,
+        est_par,
+        est,
+        est_dec,
+        sched,
+        sensors != "ideal",
+        sens_noise,
+        sres,
     )
     mod.unpack(controller, p)
     events: list[str] = []
@@ -335,7 +355,9 @@ def simulate_compiled(
     if sea is not None:
         diagnostics["wave_yaw"] = wy[: n_run + 1].copy()
     if config is None:
-        config = run_config(controller, scenario, ship, rudder, disturbance, pre.dt, integrator, seed, heading_filter)
+        config = run_config(
+            controller, scenario, ship, rudder, disturbance, pre.dt, integrator, seed, heading_filter, sensors
+        )
     return build_result(
         X[: n_run + 1],
         pre.reference[: n_run + 1],
@@ -382,6 +404,7 @@ def run(
         reset_controller=(not spec.is_saved_controller) if reset is None else reset,
         config=spec.to_dict(),
         heading_filter=spec.heading_filter,
+        sensors=spec.sensors,
     )
 
 

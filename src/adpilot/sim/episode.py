@@ -19,6 +19,8 @@ from ..control.heading_filter import (
     HEADING_FILTERS,
     NOTCH_ZETA,
     biquad_step,
+    honest_filter,
+    honest_filter_step,
     notch_coefficients,
     notch_frequency,
     observer_matrices,
@@ -37,6 +39,7 @@ from ..plant.sea import (
     wave_yaw_initial,
     wave_yaw_step,
 )
+from ..plant.sensors import check_sensors, measured, sensor_noise
 from .plant import (
     INTEGRATORS,
     SEA_VALIDITY,
@@ -150,8 +153,13 @@ class Episode:
         Time between commands [s], a multiple of ``dt``.
     integrator : {"zoh", "rk4"}
     rng_noise : numpy.random.Generator
-    heading_filter : {"none", "notch"}
+    heading_filter : str
         The filter between the compass and the controller (:mod:`adpilot.control.heading_filter`).
+    filter_model : (float, float) or None
+        The controller's first-order Nomoto model (K [1/s], T [s]) for the honest ``"observer"``
+        (:meth:`adpilot.control.base.Controller.filter_model`); None: the kinematic filter.
+    sensors : str
+        The instruments (:mod:`adpilot.plant.sensors`); their noise is drawn from ``rng_sensor``.
     """
 
     def __init__(
@@ -165,6 +173,9 @@ class Episode:
         integrator: str,
         rng_noise: np.random.Generator,
         heading_filter: str = "none",
+        filter_model: tuple[float, float] | None = None,
+        sensors: str = "ideal",
+        rng_sensor: np.random.Generator | None = None,
     ) -> None:
         pre = prepare(plant, scenario, disturbance, dt, control_period_s, integrator, rng_noise)
         self.heading_filter = check_heading_filter(heading_filter)
@@ -213,9 +224,22 @@ class Episode:
         self._filt: tuple | None = None
         self._ref_f = math.nan
         self._obs: tuple | None = None
-        if self.heading_filter == "observer" and self.sea is not None and self.sea.sp[0] != 0.0:
+        if self.heading_filter == "observer-clairvoyant" and self.sea is not None and self.sea.sp[0] != 0.0:
             refs, mats = observer_table(plant, self.sea.sp, self.reference, self._tc)
             self._obs = ({float(r): mats[i].tolist() for i, r in enumerate(refs)}, [0.0] * 5)
+        #: The honest filters (``notch``, ``observer``): the sea estimated from the compass, the
+        #: observer from the controller's model; [estimator settings, its state, samples per
+        #: estimate, the observer's schedule, the filter's state].
+        self._honest: tuple | None = None
+        #: The instruments' noise per control instant and the compass's resolution (None: ideal).
+        self._sens: tuple | None = None
+        if sensors != "ideal":
+            noise, res = sensor_noise(sensors, self.n // self.m + 2, rng_sensor)
+            self._sens = (noise.tolist(), res)
+        else:
+            check_sensors(sensors)
+        if self.heading_filter in ("notch", "observer"):
+            self._honest = honest_filter(self.heading_filter, self._tc, filter_model)
         self._meas = (
             self.psi[0],
             self.r[0],
@@ -263,7 +287,13 @@ class Episode:
         if self.wave_yaw is not None:
             psi = psi + self.wave_yaw[k]
             r = r + self._wave_rate[k]
-        if self.heading_filter == "notch" and self.sea is not None and self.sea.sp[0] != 0.0:
+        if self._sens is not None:
+            noise, res = self._sens
+            nk = noise[k // self.m]
+            psi, r = measured(psi, r, nk[0], nk[1], res)
+        if self._honest is not None:
+            psi, r = honest_filter_step(self._honest, k // self.m, self._tc, psi, r, self.applied, k == 0)
+        elif self.heading_filter == "notch-clairvoyant" and self.sea is not None and self.sea.sp[0] != 0.0:
             rk = self._ref[k]
             if self._filt is None:
                 self._filt = ([psi, psi, psi, psi], [r, r, r, r], None)

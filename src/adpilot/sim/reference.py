@@ -82,11 +82,14 @@ def run_config(
     integrator: str,
     seed: int,
     heading_filter: str = "none",
+    sensors: str = "ideal",
 ) -> dict[str, Any]:
     """The run mapping of these parts (the layout of :meth:`RunSpec.to_dict`)."""
     sim: dict[str, Any] = {"dt_s": float(dt), "integrator": integrator}
     if heading_filter != "none":
         sim["heading_filter"] = heading_filter
+    if sensors != "ideal":
+        sim["sensors"] = sensors
     return {
         "seed": int(seed),
         "simulation": sim,
@@ -112,6 +115,7 @@ def simulate(
     callback: Callable[[int, Observation, float], bool] | None = None,
     config: dict[str, Any] | None = None,
     heading_filter: str = "none",
+    sensors: str = "ideal",
     episode: Callable[..., Episode] | None = None,
     engine: str = "python",
 ) -> SimResult:
@@ -143,8 +147,11 @@ def simulate(
         ``callback(k, obs, command) -> bool`` at each control instant; return True to stop early.
     config : dict, optional
         The run mapping to record (default: built from the parts).
-    heading_filter : {"none", "notch"}
-        The filter between the compass and the controller (:mod:`adpilot.control.heading_filter`).
+    heading_filter : str
+        The filter between the compass and the controller (:mod:`adpilot.control.heading_filter`);
+        the honest ``"observer"`` uses ``controller.filter_model()``.
+    sensors : str
+        The instruments (:mod:`adpilot.plant.sensors`; default ``"ideal"``).
     episode, engine
         Internal: the compiled engine passes an :class:`Episode` whose periods its kernel steps, and
         its name for the result.
@@ -164,6 +171,9 @@ def simulate(
         integrator,
         rng_noise,
         heading_filter,
+        filter_model=controller.filter_model(),
+        sensors=sensors,
+        rng_sensor=spawn_generators(seed, 3)[2] if sensors != "ideal" else None,
     )
     if reset_controller:
         controller.reset(rng_ctrl)
@@ -222,7 +232,9 @@ def simulate(
     if ep.wave_yaw is not None:
         diag["wave_yaw"] = ep.wave_yaw[: n_run + 1]
     if config is None:
-        config = run_config(controller, scenario, ship, rudder, disturbance, ep.dt, integrator, seed, heading_filter)
+        config = run_config(
+            controller, scenario, ship, rudder, disturbance, ep.dt, integrator, seed, heading_filter, sensors
+        )
     return build_result(
         X,
         ref,

@@ -56,13 +56,14 @@ __all__ = [
 #: Version of the mapping :meth:`RunSpec.to_dict` writes.
 SPEC_FORMAT_VERSION = 1
 #: Version of what a stored run's record means, in :meth:`RunSpec.key`: a change of how a run's end
-#: is judged (2: lost runs, limit cycles) makes stored runs of an earlier version be run again
-#: instead of mixing two meanings in one store.
-RESULTS_VERSION = 2
+#: is judged (2: lost runs, limit cycles; 3: ``observer`` and ``notch`` are the honest filters, the
+#: earlier ones ``*-clairvoyant``) makes stored runs of an earlier version be run again instead of
+#: mixing two meanings in one store.
+RESULTS_VERSION = 3
 #: Top-level keys of a run specification (``run`` and ``mode`` are informational and ignored on load).
 SPEC_KEYS = ("seed", "simulation", "ship", "rudder", "disturbance", "scenario", "controller")
 _INFO_KEYS = ("run", "mode", "format_version")
-_SIM_KEYS = ("dt_s", "integrator", "time_scale", "heading_filter")
+_SIM_KEYS = ("dt_s", "integrator", "time_scale", "heading_filter", "sensors")
 #: ``simulation.time_scale``: the numbers as given, or every time given for the paper's ship rescaled
 #: to the run's ship (:mod:`adpilot.plant.ship.timescale`, :mod:`adpilot.control.timing`).
 TIME_SCALES = ("as-given", "ship")
@@ -302,8 +303,10 @@ class RunSpec:
     time_scale_factor : float or None
         Set when the spec was built with ``time_scale = "ship"``: the factor (L/U)/20 s its times
         were rescaled by (``dt_s`` and the controller table hold the rescaled values).
-    heading_filter : {"none", "notch"}
+    heading_filter : str
         The wave filter between the compass and the controller (:mod:`adpilot.control.heading_filter`).
+    sensors : str
+        The instruments (:mod:`adpilot.plant.sensors`): ``"ideal"`` (default) or ``"marine"``.
     """
 
     controller_json: str
@@ -316,13 +319,22 @@ class RunSpec:
     seed: int = 0
     time_scale_factor: float | None = None
     heading_filter: str = "none"
+    sensors: str = "ideal"
 
     def __post_init__(self) -> None:
+        from ..plant.sensors import check_sensors
         from ..plant.ship.timescale import check_sampling
         from .episode import check_heading_filter
 
         check_seed(self.seed)
         check_heading_filter(self.heading_filter)
+        check_sensors(self.sensors)
+        if self.controller.get("type") == "lqg" and self.heading_filter != "none":
+            raise ConfigError(
+                "simulation.heading_filter",
+                self.heading_filter,
+                "must be 'none' for lqg: it filters the raw instruments",
+            )
         if self.integrator not in INTEGRATORS:
             raise ConfigError("simulation.integrator", self.integrator, f"must be one of {list(INTEGRATORS)}")
         # builds (and caches) the controller once: validates the table against this ship and rudder
@@ -418,6 +430,9 @@ class RunSpec:
         else:
             from ..control.registry import controller_from_mapping
 
+            if ctrl.get("type") == "lqg" and "sea" not in ctrl:  # designed for the run's sea and instruments
+                ctrl = {**ctrl, "sea": dist.to_dict() if isinstance(dist, SeaState) else None}
+                ctrl.setdefault("sensors", sim.get("sensors", "ideal"))
             ctrl = controller_from_mapping(ctrl, _model(ship), rudder).config()
         factor = None
         if time_scale == "ship":
@@ -444,6 +459,9 @@ class RunSpec:
             heading_filter=sim.get("heading_filter", "none")
             if isinstance(sim.get("heading_filter", "none"), str)
             else short_repr(sim.get("heading_filter")),
+            sensors=sim.get("sensors", "ideal")
+            if isinstance(sim.get("sensors", "ideal"), str)
+            else short_repr(sim.get("sensors")),
         )
 
     # -- views -----------------------------------------------------------------------------------
@@ -483,6 +501,7 @@ class RunSpec:
                 "dt_s": self.dt_s,
                 "integrator": self.integrator,
                 **({"heading_filter": self.heading_filter} if self.heading_filter != "none" else {}),
+                **({"sensors": self.sensors} if self.sensors != "ideal" else {}),
             },
             "ship": self.ship.to_dict(),
             "rudder": self.rudder.to_dict(),

@@ -20,8 +20,10 @@ What it does, and when:
   (repeated every control period while it lasts) and one ``ALARM`` line; never an order computed
   from an old heading. The controller resumes on the next heading without learning across the gap.
 - **Disengaged** (standby, manual steering): nothing is sent.
-- **Wave filter** (``wave_period_s``): a notch at the waves' encounter period on the heading and rate,
-  the simulator's ``notch`` filter, so the rudder does not chase the first-order wave yaw.
+- **Wave filter** (``wave_filter``): ``notch`` or ``observer``, the simulator's honest filters: the
+  waves' encounter frequency estimated online from the heading (nobody types a wave period), the
+  observer built from the controller's own model; or a notch at a given period (``wave_period_s``).
+  Either way the rudder does not chase the first-order wave yaw.
 - **Log**: one JSON object per decision (order, watchdog, engage, disengage, target), flushed at once.
 
 Clock: ``time_factor`` runs the autopilot's clock N× faster than the wall's, for a simulator
@@ -41,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from ..control.base import Controller, Observation, utility_eq28, wrap_angle
-from ..control.heading_filter import NOTCH_ZETA, biquad_step, notch_coefficients
+from ..control.heading_filter import NOTCH_ZETA, biquad_step, honest_filter, honest_filter_step, notch_coefficients
 from ..errors import ConfigError, check_in_range
 from . import nmea
 
@@ -97,6 +99,7 @@ class AutopilotConfig:
     engage: bool = False
     clock: str = "wall"
     wave_period_s: float | None = None
+    wave_filter: str = "none"
 
     def __post_init__(self) -> None:
         nmea.check_talker(self.talker, "--talker")
@@ -111,6 +114,18 @@ class AutopilotConfig:
             check_in_range("--variation-deg", math.degrees(self.variation_rad), -180.0, 180.0)
         if self.wave_period_s is not None:
             check_in_range("--wave-period-s", self.wave_period_s, 0.0, 600.0, lo_open=True)
+        if self.wave_filter not in WAVE_FILTERS:
+            raise ConfigError("--wave-filter", self.wave_filter, f"must be one of {list(WAVE_FILTERS)}")
+        if self.wave_filter != "none" and self.wave_period_s is not None:
+            raise ConfigError(
+                "--wave-filter",
+                self.wave_filter,
+                "estimates the wave period itself: give it or --wave-period-s (a fixed notch), not both",
+            )
+
+
+#: ``--wave-filter`` values: no filter, or the simulator's honest notch / observer.
+WAVE_FILTERS = ("none", "notch", "observer")
 
 
 class Autopilot:
@@ -169,6 +184,14 @@ class Autopilot:
         #: The wave notch (coefficients, heading and rate states) and the unwrapped heading it filters.
         self.notch: tuple | None = None
         self._unwrapped: float | None = None
+        #: The honest wave filter (--wave-filter): the sea estimated from the heading, the observer from
+        #: the controller's model (heading_filter.honest_filter); its control instants, and a restart flag.
+        self.wave: tuple | None = None
+        self._wave_k = 0
+        self._wave_first = True
+        if config.wave_filter != "none":
+            model = getattr(controller, "filter_model", lambda: None)()
+            self.wave = honest_filter(config.wave_filter, self.period, model)
         if config.wave_period_s is not None:
             wn = 2.0 * math.pi / config.wave_period_s
             if wn * self.period >= 0.9 * math.pi:
@@ -315,7 +338,7 @@ class Autopilot:
         fresh_rudder = self.rudder is not None and wall - self.rudder_wall <= self.cfg.watchdog_s
         applied = self.rudder if fresh_rudder else self.last_order
         tgt = self.target  # type: ignore[assignment]
-        h, r = self._filtered(h, r)
+        h, r = self._filtered(h, r, applied)
         obs = Observation(now, h, r, 0.0, tgt, 0.0, wrap_angle(tgt - h), -r)
         ctrl = self.controller
         try:
@@ -356,8 +379,20 @@ class Autopilot:
         )
         return out
 
-    def _filtered(self, h: float, r: float) -> tuple[float, float]:
-        """The heading and rate through the wave notch (unchanged without one), at a control instant."""
+    def _filtered(self, h: float, r: float, applied: float = 0.0) -> tuple[float, float]:
+        """The heading and rate through the wave filter (unchanged without one), at a control instant."""
+        if self.wave is not None:
+            if self._unwrapped is None:
+                self._unwrapped = h
+                self._wave_first = True
+            else:
+                self._unwrapped += wrap_angle(h - self._unwrapped)
+            hf, rf = honest_filter_step(
+                self.wave, self._wave_k, self.period, self._unwrapped, r, applied, self._wave_first
+            )
+            self._wave_k += 1
+            self._wave_first = False
+            return hf % (2.0 * math.pi), rf
         if self.notch is None:
             return h, r
         c, sh, sr = self.notch
