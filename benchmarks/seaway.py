@@ -13,7 +13,8 @@
    stays within 10 %.
 3. ``keeping-limits.csv``: J* (λ = 0.1, marine instruments, sampled at the benchmark's step) on
    the sea fleet in ss3–ss6, its spectral check, and the ``lqg`` controller's own simulation
-   (unlimited rudder, 20 seeds × 10 min, J after the first minute) against its prediction.
+   (unlimited rudder, 20 seeds × 10 min, J after the first minute) against its prediction for such
+   a run (the closed loop's mean and covariance propagated from the simulator's start).
 4. ``frontier-*.csv`` and ``docs/img/frontier-*.png``: the optimum's heading RMS against its rudder
    RMS over λ, with each default controller's point (mean over ``--seeds`` seeds, behind the honest
    observer, marine instruments) and its J ÷ J*.
@@ -139,12 +140,13 @@ def limits_table(sim_seeds: int) -> list[tuple]:
             k = keeping_limit(spec.plant(), SEA_PRESETS[sea], sensors="marine", period_s=spec.dt_s, check=True)
             c = check_by_simulation(lambda s, ship=ship, sea=sea: _lqg_spec(ship, sea, s), seeds=sim_seeds)
             deg2 = math.degrees(1.0) ** 2
-            row = (ship, sea, k["linearised"], k["J"] * deg2, k["J_spectral"] * deg2, c["predicted"] * deg2,
-                   c["ratio"], c["min_ratio"], c["max_ratio"], sim_seeds)  # fmt: skip
+            row = (ship, sea, k["linearised"], k["J"] * deg2, k["J_spectral"] * deg2, c["stationary"] * deg2,
+                   c["predicted"] * deg2, c["ratio"], c["ratio_standard_error"], c["min_ratio"], c["max_ratio"],
+                   sim_seeds)  # fmt: skip
             rows.append(row)
-            print(f"{ship:11s} {sea}: J* {row[3]:.4g} deg² (spectral {row[4]:.4g}), lqg predicted {row[5]:.4g}, "
-                  f"simulated ÷ predicted {row[6]:.3f} ({row[7]:.2f}–{row[8]:.2f})"
-                  + (" [linearisation]" if row[2] else ""), flush=True)  # fmt: skip
+            print(f"{ship:11s} {sea}: J* {row[3]:.4g} deg² (spectral {row[4]:.4g}), lqg stationary {row[5]:.4g}, "
+                  f"its 10-minute runs' prediction {row[6]:.4g}, simulated ÷ predicted {row[7]:.3f} ± {row[8]:.3f} "
+                  f"({row[9]:.2f}–{row[10]:.2f})" + (" [linearisation]" if row[2] else ""), flush=True)  # fmt: skip
     return rows
 
 
@@ -214,6 +216,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--out", type=Path, default=Path("docs/data"))
     ap.add_argument("--img", type=Path, default=Path("docs/img"))
+    ap.add_argument("--sim-seeds", type=int, default=40, help="seeds of the lqg's own check (default 40)")
     ap.add_argument("--only", choices=("filters", "estimate", "limits", "frontier"))
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
@@ -229,9 +232,10 @@ def main() -> None:
         print(f"final error: median {100 * statistics.median(fin):.1f} %, worst {100 * max(fin):.1f} %, "
               f"{sum(x <= 0.1 for x in fin)}/{len(fin)} within 10 %")  # fmt: skip
     if a.only in (None, "limits"):
-        cols = ("ship", "sea", "linearised", "J_star_deg2", "J_star_spectral_deg2", "lqg_predicted_deg2",
-                "lqg_simulated_over_predicted", "seed_min", "seed_max", "seeds")  # fmt: skip
-        write_csv(a.out / "keeping-limits.csv", cols, limits_table(20))
+        cols = ("ship", "sea", "linearised", "J_star_deg2", "J_star_spectral_deg2", "lqg_stationary_deg2",
+                "lqg_run_predicted_deg2", "lqg_simulated_over_predicted", "standard_error", "seed_min", "seed_max",
+                "seeds")  # fmt: skip
+        write_csv(a.out / "keeping-limits.csv", cols, limits_table(a.sim_seeds))
     if a.only in (None, "frontier"):
         for ship, sea in (("paper", "ss5"), ("kvlcc2", "ss5")):
             frontier_figure(ship, sea, a.seeds, a.out, a.img)

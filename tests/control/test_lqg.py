@@ -58,8 +58,10 @@ def test_the_limit_moves_as_it_must():
 
 
 def test_the_lqg_controller_recovers_its_prediction_in_the_projects_own_sea():
-    # 20 seeds × 10 minutes on the paper hull in ss5, unlimited rudder: the mean J within 10 % of the
-    # stationary prediction (measured 0.92–1.06 on the linear hulls; one seed ranges 0.4–1.8)
+    # 20 seeds × 10 minutes on the paper hull in ss5, unlimited rudder: the mean J (after the first
+    # minute) within 10 % of the prediction for such a run (the closed loop's mean and covariance
+    # propagated from the simulator's start; measured 0.87–1.02 on the linear fleet hulls over 20
+    # seeds, one seed's ratio spans 0.3–2.3: docs/data/keeping-limits.csv)
     def spec(seed):
         return RunSpec.create("lqg", scenario="course-keeping", rudder="unlimited", dt_s=0.05, disturbance="ss5",
                               sensors="marine", seed=seed)  # fmt: skip
@@ -95,3 +97,16 @@ def test_bad_lqg_settings_are_one_line_errors(kw, field):
         RunSpec.create(ctrl, scenario="course-keeping", dt_s=0.05, **base)
     assert e.value.field == field
     assert "\n" not in str(e.value)
+
+
+def test_the_window_prediction_tends_to_the_stationary_cost_and_a_nonlinear_hull_is_marked():
+    from adpilot.control.lqg import expected_window_cost
+
+    spec = RunSpec.create("lqg", ship="kvlcc2-mmg", scenario="course-keeping", rudder="unlimited", dt_s=0.05,
+                          disturbance="ss3", sensors="marine", time_scale="ship")  # fmt: skip
+    d = spec.build_controller().design
+    assert d.model.linearised
+    stat = stationary(d)["J"]
+    assert expected_window_cost(d, 20000, 19000) == pytest.approx(stat, rel=1e-6)  # long after the start
+    assert expected_window_cost(d, 600, 60) > stat  # a 10-minute run pays for starting at rest
+    assert RunSpec.from_dict(spec.to_dict()).key() == spec.key()

@@ -57,6 +57,7 @@ __all__ = [
     "KeepingModel",
     "LQGController",
     "LQGDesign",
+    "expected_window_cost",
     "gust_fit",
     "keeping_model",
     "lqg_design",
@@ -370,6 +371,49 @@ def stationary(d: LQGDesign) -> dict[str, float]:
     X = solve_discrete_lyapunov(A, 0.5 * (W + W.T))
     var = {k: float(c @ X @ c + dv @ Rd @ dv) for k, (c, dv) in outs.items()}
     return _cost(d, var)
+
+
+def expected_window_cost(d: LQGDesign, n_steps: int, first: int) -> float:
+    """E[J] over the control instants ``first`` … ``n_steps − 1`` of a run that starts as the simulator's does.
+
+    The hull at rest on the course (its sway −v̄ from the mean state, rudder at δ̄ from the first
+    command), the sea's states drawn from their stationary distributions (as the simulator draws
+    the wave filter's start, the gusts' phases and the drift), the controller's estimate starting
+    on the first compass reading; then the closed loop's mean and covariance propagated exactly. The
+    finite-run prediction a simulation is checked against; it tends to the stationary J of
+    :func:`stationary` as the window grows.
+    """
+    from scipy.linalg import solve_continuous_lyapunov
+
+    m = d.model
+    n = m.n
+    A, Bw, Bv, outs = _closed_loop(d)
+    Rd = np.diag(m.Rv)
+    W = Bw @ d.Qd @ Bw.T + Bv @ Rd @ Bv.T
+    Sx = np.zeros((n, n))
+    Fd, Ed = m.F[3:, 3:], m.E[3:, :]
+    Sx[3:, 3:] = solve_continuous_lyapunov(Fd, -(Ed @ Ed.T))
+    mx = np.zeros(n)
+    mx[0] = -m.info.get("mean_sway_mps", 0.0)
+    # the first estimate: ψ̂ = the compass (ψ + K_w x₂), everything else 0
+    M = np.zeros((n, n))
+    M[2, :] = m.C[0, :]
+    T = np.vstack([np.eye(n), M, np.zeros((1, n))])
+    mz = T @ mx
+    Sz = T @ Sx @ T.T
+    cp, _ = outs["psi"]
+    cd, dv = outs["delta"]
+    dm = m.delta_mean
+    total = 0.0
+    for k in range(n_steps):
+        if k >= first:
+            e_psi2 = (cp @ mz) ** 2 + cp @ Sz @ cp
+            md = cd @ mz
+            e_d2 = md * md + cd @ Sz @ cd + dv @ Rd @ dv
+            total += e_psi2 + d.lam * (e_d2 + 2.0 * dm * md + dm * dm)
+        mz = A @ mz
+        Sz = A @ Sz @ A.T + W
+    return float(total / max(n_steps - first, 1))
 
 
 def spectral(d: LQGDesign, points: int = 400_000) -> dict[str, float]:

@@ -293,9 +293,18 @@ def _build_lqg(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> 
     lam = p.pop("lambda", DEFAULT_LAMBDA)
     course = p.pop("course_deg", 0.0)
     sensors = p.pop("sensors", "ideal")
+    hull = p.pop("hull", None)
     if p:
         k = sorted(p)[0]
-        raise ConfigError(f"controller.{k}", p[k], "unknown key; allowed: name, sea, lambda, course_deg, sensors")
+        raise ConfigError(f"controller.{k}", p[k], "unknown key; allowed: name, sea, lambda, course_deg, sensors, hull")
+    plant: Any = ship
+    if hull is not None:  # a nonlinear hull: the sea's loads act through its own mass, the LQG on its linearisation
+        from ..plant.ship.nonlinear import NonlinearHull, NonlinearShip, ship_from_mapping
+
+        h = ship_from_mapping(hull, where="controller.hull")
+        if not isinstance(h, NonlinearHull):
+            raise ConfigError("controller.hull", "particulars", "must be a nonlinear hull's table (model = ...)")
+        plant = NonlinearShip(h)
     if sea is None:
         raise ConfigError("controller.sea", "none", "lqg is designed for a sea: give the run a sea-state disturbance")
     sea = disturbance_from_mapping(sea, "controller.sea")
@@ -305,10 +314,12 @@ def _build_lqg(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> 
         raise ConfigError("controller.lambda", lam, "must be a finite number > 0 (the steering criterion's weight)")
     if isinstance(course, bool) or not isinstance(course, (int, float)) or not math.isfinite(course):
         raise ConfigError("controller.course_deg", course, "must be a finite heading [deg]")
-    model = keeping_model(ship, sea, math.radians(course), sensors)
+    model = keeping_model(plant, sea, math.radians(course), sensors)
     design = lqg_design(model, float(lam), ctx.control_period_s, regularise=True)
     ctrl = LQGController(design, ctx, name)
     ctrl._table = {"sea": sea.to_dict(), "course_deg": float(course), "sensors": sensors}
+    if hull is not None:
+        ctrl._table["hull"] = hull
     return ctrl
 
 

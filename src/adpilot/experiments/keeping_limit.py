@@ -77,17 +77,24 @@ def frontier(plant: Any, sea: Any, *, sensors: str = "marine", period_s: float =
 
 
 def check_by_simulation(spec_of_seed, seeds: int = 20) -> dict[str, float]:
-    """The ``lqg`` controller's mean J over ``seeds`` runs against its own stationary prediction.
+    """The ``lqg`` controller's mean J over ``seeds`` runs against its own prediction for such a run.
 
     ``spec_of_seed(seed)`` gives the run (an ``lqg`` controller, course keeping, unlimited rudder).
-    Returns the prediction, the mean, the ratio and the spread of the seeds' ratios.
+    The prediction is :func:`~adpilot.control.lqg.expected_window_cost` over the run's steering
+    window (from :data:`~adpilot.metrics.STEERING_WARMUP_S` to its end); ``stationary`` is the
+    controller's stationary J beside it. Returns the prediction, the mean, the ratio and the spread
+    of the seeds' ratios.
     """
-    from ..metrics import leg_metrics
+    from ..control.lqg import expected_window_cost
+    from ..metrics import STEERING_WARMUP_S, leg_metrics
     from ..sim import run
 
     spec = spec_of_seed(0)
     ctrl = spec.build_controller()
-    pred = stationary(ctrl.design)["J"]
+    tc = ctrl.context.control_period_s
+    n = round(spec.scenario.duration_s / tc) + 1
+    pred = expected_window_cost(ctrl.design, n, math.ceil(STEERING_WARMUP_S / tc - 1e-9))
+    stat = stationary(ctrl.design)["J"]
     js = []
     for seed in range(seeds):
         r = run(spec_of_seed(seed))
@@ -95,8 +102,10 @@ def check_by_simulation(spec_of_seed, seeds: int = 20) -> dict[str, float]:
     js_arr = np.array(js)
     return {
         "predicted": pred,
+        "stationary": stat,
         "mean": float(js_arr.mean()),
         "ratio": float(js_arr.mean() / pred),
+        "ratio_standard_error": float(js_arr.std(ddof=1) / math.sqrt(seeds) / pred) if seeds > 1 else math.nan,
         "min_ratio": float(js_arr.min() / pred),
         "max_ratio": float(js_arr.max() / pred),
         "seeds": seeds,

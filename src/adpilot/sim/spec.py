@@ -433,6 +433,8 @@ class RunSpec:
             if ctrl.get("type") == "lqg" and "sea" not in ctrl:  # designed for the run's sea and instruments
                 ctrl = {**ctrl, "sea": dist.to_dict() if isinstance(dist, SeaState) else None}
                 ctrl.setdefault("sensors", sim.get("sensors", "ideal"))
+                if isinstance(ship, NonlinearHull):  # its sea loads need the hull's own mass matrix
+                    ctrl["hull"] = ship.to_dict()
             ctrl = controller_from_mapping(ctrl, _model(ship), rudder).config()
         factor = None
         if time_scale == "ship":
