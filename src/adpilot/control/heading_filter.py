@@ -39,6 +39,15 @@ from __future__ import annotations
 
 import math
 
+from .wave_estimator import (
+    EST_OMEGA,
+    EST_VAR,
+    estimator_decimation,
+    estimator_params,
+    estimator_state,
+    estimator_step,
+)
+
 __all__ = [
     "CLAIRVOYANT_FILTERS",
     "DESIGN_WAVE_DAMPING",
@@ -296,8 +305,6 @@ def honest_filter(kind: str, tc: float, model: tuple[float, float] | None) -> tu
     """
     import numpy as np
 
-    from .wave_estimator import estimator_decimation, estimator_params, estimator_state
-
     if kind not in ("notch", "observer"):
         raise ValueError(f"honest filters are 'notch' and 'observer', not {kind!r}")
     dec = estimator_decimation(tc)
@@ -317,8 +324,6 @@ def honest_filter_step(f: tuple, kc: int, tc: float, psi: float, r: float, delta
     placed at ω̂_e, or the observer's filter picked from the schedule by (ω̂_e, the high-passed
     heading's standard deviation). Returns the (heading, rate) the controller sees.
     """
-    from .wave_estimator import EST_OMEGA, EST_VAR, estimator_step
-
     par, est, dec, sched, xh, fh, fr, fc = f
     if kc % dec == 0:
         estimator_step(par, est, psi)
