@@ -211,15 +211,58 @@ def frontier_figure(ship: str, sea: str, seeds: int, out: Path, img: Path) -> li
     return pts
 
 
+def markdown_tables(out: Path) -> str:
+    """The docs' tables from the CSVs in ``out`` (those that exist)."""
+    import csv
+
+    md = []
+    f = out / "keeping-limits.csv"
+    if f.is_file():
+        rows = list(csv.DictReader(f.open()))
+        md += ["| hull | sea | J* [deg²] | spectral check | lqg's runs: simulated ÷ predicted (± s.e.), seeds' range |",
+               "|---|---|---|---|---|"]  # fmt: skip
+        for r in rows:
+            lin = " (linearisation)" if r["linearised"] == "True" else ""
+            lo, hi = float(r["seed_min"]), float(r["seed_max"])
+            md.append(f"| `{r['ship']}`{lin} | {r['sea']} | {float(r['J_star_deg2']):.4g} | "
+                      f"{float(r['J_star_spectral_deg2']):.4g} | {float(r['lqg_simulated_over_predicted']):.3f} ± "
+                      f"{float(r['standard_error']):.3f} ({lo:.2f}–{hi:.2f}) |")  # fmt: skip
+        md.append("")
+    f = out / "wave-filters.csv"
+    if f.is_file():
+        rows = list(csv.DictReader(f.open()))
+        md += ["| sea | controller | filter | heading RMS median / worst [°] | rudder rate RMS [°/s] | limit cycles |",
+               "|---|---|---|---|---|---|"]  # fmt: skip
+        for r in rows:
+            med, worst = float(r["heading_rms_median_deg"]), float(r["heading_rms_worst_deg"])
+            md.append(f"| {r['sea']} | `{r['controller']}` | `{r['filter']}` | {med:.3f} / {worst:.3f} | "
+                      f"{float(r['rudder_rate_rms_median_degps']):.2f} | "
+                      f"{r['runs_limit_cycle']} of {r['runs']} |")  # fmt: skip
+        md.append("")
+    for f in sorted(out.glob("frontier-*-controllers.csv")):
+        rows = list(csv.DictReader(f.open()))
+        md += [f"{f.stem.removesuffix('-controllers')}:", "",
+               "| controller | J ÷ J* mean / median / p90 / worst | limit cycles |", "|---|---|---|"]  # fmt: skip
+        for r in rows:
+            md.append(f"| `{r['controller']}` | {float(r['J_ratio_mean']):.3g} / {float(r['J_ratio_median']):.3g} / "
+                      f"{float(r['J_ratio_p90']):.3g} / {float(r['J_ratio_worst']):.3g} | "
+                      f"{r['runs_limit_cycle']} of {r['runs']} |")  # fmt: skip
+        md.append("")
+    return "\n".join(md)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--out", type=Path, default=Path("docs/data"))
     ap.add_argument("--img", type=Path, default=Path("docs/img"))
     ap.add_argument("--sim-seeds", type=int, default=40, help="seeds of the lqg's own check (default 40)")
-    ap.add_argument("--only", choices=("filters", "estimate", "limits", "frontier"))
+    ap.add_argument("--only", choices=("filters", "estimate", "limits", "frontier", "tables"))
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
+    if a.only == "tables":
+        print(markdown_tables(a.out))
+        return
     if a.only in (None, "filters"):
         cols = ("sea", "controller", "filter", "heading_rms_median_deg", "heading_rms_worst_deg",
                 "rudder_rate_rms_median_degps", "runs_limit_cycle", "runs")  # fmt: skip

@@ -308,3 +308,36 @@ def test_held_out_hulls_run_in_their_own_time_with_their_class_rudder():
     }
     with pytest.raises(ConfigError, match="held-out"):
         bench_ship("no-such-hull")
+
+
+def test_course_keeping_is_divided_by_its_cells_limit(tmp_path):
+    # synthetic keep runs: J ÷ J* per run from the stored steering cost, ∞ for a failed run, and the
+    # cell's J* that of experiments.keeping_limit for its hull, sea, instruments and step
+    from types import SimpleNamespace
+
+    from adpilot.experiments.cells import sea_cells
+    from adpilot.experiments.keeping_limit import cell_limits, keeping_limit
+    from adpilot.report.leaderboard import cell_rows, sea_lines
+
+    keep = [c for c in sea_cells(quick=True) if c.keeping and c.sea == "ss3"]
+    lim = cell_limits(keep)
+    spec = keep[0].spec("pid-tuned")
+    assert spec.sensors == "marine" and spec.heading_filter == "observer"
+    direct = keeping_limit(spec.plant(), spec.disturbance, sensors="marine", period_s=spec.dt_s)
+    assert lim[keep[0].name]["J"] == pytest.approx(direct["J"], rel=1e-12) and not direct["linearised"]
+    j = lim[keep[0].name]["J"]
+    pts = [SimpleNamespace(params={"controller": "x", "ship": keep[0].ship, "manoeuvre": keep[0].manoeuvre})]
+    plan = SimpleNamespace(points=pts, seeds=(0, 1, 2))
+
+    def r(cost, status="ok"):
+        leg = {"t_start_s": 0.0, "t_end_s": 600.0, "iae_rad_s": 1.0, "rudder_travel_deg": 10.0,
+               "heading_rms_deg": 0.1, "rudder_rate_rms_degps": 1.0, "rudder_reversals_per_min": 1.0,
+               "steering_cost": cost}  # fmt: skip
+        return {"params": pts[0].params, "legs": [leg], "status": status}
+
+    stored = [r(2 * j), r(4 * j), r(3 * j, status="diverged")]
+    row = cell_rows(plan, stored, {}, keep, lim)[0]
+    assert row["keep_J_ratio_median"] == pytest.approx(4.0)  # of 2, 4 and ∞
+    assert math.isinf(row["keep_J_ratio_worst"]) and row["keep_J_star"] == j
+    line = [d for d in sea_lines([row]) if d["controller"] == "x"][0]
+    assert line["keep_J_ratio_median"] == pytest.approx(4.0)
