@@ -339,5 +339,5 @@ def test_course_keeping_is_divided_by_its_cells_limit(tmp_path):
     row = cell_rows(plan, stored, {}, keep, lim)[0]
     assert row["keep_J_ratio_median"] == pytest.approx(4.0)  # of 2, 4 and ∞
     assert math.isinf(row["keep_J_ratio_worst"]) and row["keep_J_star"] == j
-    line = [d for d in sea_lines([row]) if d["controller"] == "x"][0]
+    line = next(d for d in sea_lines([row]) if d["controller"] == "x")
     assert line["keep_J_ratio_median"] == pytest.approx(4.0)
