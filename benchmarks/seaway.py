@@ -112,7 +112,8 @@ def estimate_table(seeds: int) -> list[tuple]:
 
 
 LIMIT_FLEET = ("paper", "mariner", "kvlcc2", "ulcv-400", "kvlcc2-mmg", "mariner-nl")
-FRONTIER_CONTROLLERS = ("pid-tuned", "pid-cell", "pid-nomoto", "mpc", "mpc-adaptive", "learned", "parallel", "adhdp")
+# the default controllers but `pid-cell` (its gains are tuned per benchmark cell: its point is in the benchmark)
+FRONTIER_CONTROLLERS = ("pid-tuned", "pid-nomoto", "mpc", "mpc-adaptive", "learned", "parallel", "adhdp", "lqg")
 
 
 def _lqg_spec(ship: str, sea: str, seed: int) -> RunSpec:
@@ -154,9 +155,11 @@ def frontier_figure(ship: str, sea: str, seeds: int, out: Path, img: Path) -> li
     import matplotlib
 
     matplotlib.use("Agg")
+    from dataclasses import replace
+
     import matplotlib.pyplot as plt
 
-    from adpilot.experiments.cells import bench_ship, bench_spec
+    from adpilot.experiments.cells import BENCH_DT_S, bench_ship, bench_spec
     from adpilot.experiments.keeping_limit import frontier, keeping_limit
     from adpilot.plant.sea import SEA_PRESETS
 
@@ -169,9 +172,12 @@ def frontier_figure(ship: str, sea: str, seeds: int, out: Path, img: Path) -> li
     for c in FRONTIER_CONTROLLERS:
         hs, rs, js, cyc = [], [], [], 0
         for seed in range(seeds):
-            spec = bench_spec(c, base.scenario, hull, seed).replace(
-                **{"disturbance": sea, "simulation.heading_filter": "observer", "simulation.sensors": "marine"}
-            )
+            if c == "lqg":  # the limit's own controller on the benchmark's rudder: the raw instruments
+                spec = RunSpec.create("lqg", scenario=base.scenario, ship=hull.particulars, rudder=hull.rudder,
+                                      disturbance=sea, dt_s=BENCH_DT_S, time_scale=hull.time_scale, seed=seed,
+                                      sensors="marine")  # fmt: skip
+            else:  # as the benchmark's sea cells run it: the honest observer, the marine instruments
+                spec = bench_spec(c, base.scenario, replace(hull, disturbance=sea), seed)
             r = run(spec)
             m = leg_metrics(r)[0]
             lf = r.heading - r.reference
