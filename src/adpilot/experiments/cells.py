@@ -109,7 +109,11 @@ BENCH_FLEET = (*FLEET, *NONLINEAR_FLEET)
 #: The sea-state axis (issue 18): these sea states, on these hulls (small, medium, large; linear and
 #: nonlinear), these manoeuvres: ten minutes of course keeping, and the 90° course change.
 SEA_STATES = ("calm", "ss3", "ss5")
-SEA_FLEET = ("paper", "usv-6", "kvlcc2", "ulcv-400", "kvlcc2-mmg", "mariner-nl")
+#: (``usv-6`` left the axis with the 10 seeds: every sea state from ss3 up is outside the wave-yaw
+#: model for a 6 m boat, so its numbers were flagged invalid, and its ten minutes at its own time
+#: step were two thirds of the axis's CPU; ``adpilot simulate --particulars usv-6 --disturbance ss3``
+#: still runs it, with the validity warning.)
+SEA_FLEET = ("paper", "kvlcc2", "ulcv-400", "kvlcc2-mmg", "mariner-nl")
 #: Course keeping lasts ten minutes of real time on every hull (the waves' periods are the sea's, not
 #: the ship's); the course change is the calm cells' ``stbd-90`` (in the ship's time).
 KEEP_S = 600.0
