@@ -157,8 +157,6 @@ def frontier_figure(ship: str, sea: str, seeds: int, out: Path, img: Path) -> li
     matplotlib.use("Agg")
     from dataclasses import replace
 
-    import matplotlib.pyplot as plt
-
     from adpilot.experiments.cells import BENCH_DT_S, bench_ship, bench_spec
     from adpilot.experiments.keeping_limit import frontier, keeping_limit
     from adpilot.plant.sea import SEA_PRESETS
@@ -196,17 +194,42 @@ def frontier_figure(ship: str, sea: str, seeds: int, out: Path, img: Path) -> li
     write_csv(out / f"{stem}-controllers.csv",
               ("controller", "heading_rms_lf_deg", "rudder_rms_deg", "J_ratio_mean", "J_ratio_median",
                "J_ratio_p90", "J_ratio_worst", "runs_limit_cycle", "runs"), pts)  # fmt: skip
+    plot_frontier(stem, seeds, out, img)
+    return pts
+
+
+def plot_frontier(stem: str, seeds: int, out: Path, img: Path) -> None:
+    """The frontier figure from its two CSVs (``--only plot`` redraws it without simulating)."""
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
+
+    fr = list(csv.DictReader((out / f"{stem}.csv").open()))
+    pts = list(csv.DictReader((out / f"{stem}-controllers.csv").open()))
+    _, ship, sea = (
+        stem.split("-", 2) if stem.count("-") == 2 else (None, *stem.removeprefix("frontier-").rsplit("-", 1))
+    )
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    ax.plot([r["rudder_rms_deg"] for r in fr], [r["heading_rms_deg"] for r in fr], "k-", lw=1.5,
-            label="LQG optimum, λ 0.01–1" + (" (linearisation)" if fr[0]["linearised"] else ""))  # fmt: skip
-    for c, h, rr, jm, *_ in pts:
-        ax.loglog(rr, h, "o")
-        ax.annotate(f"{c} ({jm:.3g}×)", (rr, h), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    lin = fr[0]["linearised"] == "True"
+    ax.plot([float(r["rudder_rms_deg"]) for r in fr], [float(r["heading_rms_deg"]) for r in fr], "k-", lw=1.5,
+            label="LQG optimum, λ 0.01–1" + (" (linearisation)" if lin else ""))  # fmt: skip
+    for r in pts:
+        x, y = float(r["rudder_rms_deg"]), float(r["heading_rms_lf_deg"])
+        ax.plot(x, y, "o")
+        ax.annotate(f"{r['controller']} ({float(r['J_ratio_mean']):.3g}×)", (x, y), fontsize=7, xytext=(3, 3),
+                    textcoords="offset points")  # fmt: skip
     ax.set_xscale("log")
     ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(FormatStrFormatter("%g"))
+        axis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("rudder RMS [°]")
     ax.set_ylabel("low-frequency heading error RMS [°]")
-    ax.set_title(f"course keeping, {ship} in {sea}: J ÷ J* in brackets ({seeds} seeds)", fontsize=9)
+    ax.set_title(f"course keeping, {ship} in {sea}: mean J ÷ J* in brackets ({seeds} seeds)", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
@@ -214,7 +237,6 @@ def frontier_figure(ship: str, sea: str, seeds: int, out: Path, img: Path) -> li
     fig.savefig(img / f"{stem}.png", dpi=150)
     fig.savefig(img / f"{stem}.svg")
     plt.close(fig)
-    return pts
 
 
 def markdown_tables(out: Path) -> str:
@@ -257,17 +279,28 @@ def markdown_tables(out: Path) -> str:
     return "\n".join(md)
 
 
+def csv_rows(path: Path) -> list[dict]:
+    import csv
+
+    return list(csv.DictReader(path.open()))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--out", type=Path, default=Path("docs/data"))
     ap.add_argument("--img", type=Path, default=Path("docs/img"))
     ap.add_argument("--sim-seeds", type=int, default=40, help="seeds of the lqg's own check (default 40)")
-    ap.add_argument("--only", choices=("filters", "estimate", "limits", "frontier", "tables"))
+    ap.add_argument("--only", choices=("filters", "estimate", "limits", "frontier", "tables", "plot"))
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     if a.only == "tables":
         print(markdown_tables(a.out))
+        return
+    if a.only == "plot":
+        for f in sorted(a.out.glob("frontier-*-controllers.csv")):
+            n = int(csv_rows(f)[0]["runs"])
+            plot_frontier(f.stem.removesuffix("-controllers"), n, a.out, a.img)
         return
     if a.only in (None, "filters"):
         cols = ("sea", "controller", "filter", "heading_rms_median_deg", "heading_rms_worst_deg",

@@ -20,6 +20,18 @@ result type (``experiments.bound``), while the experiments call the report to wr
 
 __version__ = "0.1.0"
 
+import os as _os
+import sys as _sys
+
+# One BLAS thread per process unless the user says otherwise: adpilot's matrices are 3×3 to 30×30,
+# where a threaded BLAS only adds synchronisation, and its many processes (sweeps, the benchmark,
+# a test run's workers) would oversubscribe the cores (measured: scipy's expm of a 5×5 matrix
+# 0.72 ms with the default threads at load 10 on 2 cores, 0.06 ms with one). Only before NumPy is
+# first imported (it reads these once); a program that imported NumPy first keeps its own setting.
+if "numpy" not in _sys.modules:
+    for _k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        _os.environ.setdefault(_k, "1")
+
 from . import _compat
 
 _compat.install()
