@@ -90,11 +90,14 @@ def test_stored_numbers_are_the_runs_and_the_summary_is_their_statistics(tmp_pat
     plan = load_sweep(_write(tmp_path, SMALL))
     run_sweep(plan, tmp_path, workers=1, quiet=True)
     point = plan.points[2]
-    direct = [leg_metrics(run(point.spec.with_seed(s)))[0]["iae_rad_s"] for s in plan.seeds]
+    legs = [leg_metrics(run(point.spec.with_seed(s)))[0] for s in plan.seeds]
+    direct = [leg["iae_rad_s"] for leg in legs]
     with RunStore(tmp_path / "runs.sqlite") as st:
         stored = {r["seed"]: r for r in st.runs() if r["point"] == 2}
-        for s, v in zip(plan.seeds, direct, strict=True):
+        for s, v, leg in zip(plan.seeds, direct, legs, strict=True):
             assert stored[s]["legs"][0]["iae_rad_s"] == v
+            # the steering criterion is stored too (the benchmark divides it by J*)
+            assert stored[s]["legs"][0]["steering_cost"] == pytest.approx(leg["steering_cost"], rel=1e-15, nan_ok=True)
             spec_back = json.loads(stored[s]["spec_json"])
             assert spec_back["ship"]["speed_mps"] == 9.0 and spec_back["seed"] == s
     summarise(plan, tmp_path)

@@ -34,13 +34,20 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ..metrics import LEG_METRIC_NAMES
+from ..metrics import COURSE_KEEPING_NAMES, LEG_METRIC_NAMES
 
 __all__ = ["LEG_COLUMNS", "STATUSES", "STORE_FORMAT_VERSION", "RunStore", "trace_from_bytes", "trace_to_bytes"]
 
 STORE_FORMAT_VERSION = 1
 STATUSES = ("ok", "failed", "diverged")
-LEG_COLUMNS = ("t_start_s", "t_end_s", "setpoint_deg", *LEG_METRIC_NAMES)
+#: (the steering criterion is stored too, though the reproduction's table leaves it out)
+LEG_COLUMNS = (
+    "t_start_s",
+    "t_end_s",
+    "setpoint_deg",
+    *LEG_METRIC_NAMES,
+    *(k for k in COURSE_KEEPING_NAMES if k not in LEG_METRIC_NAMES),
+)
 TRACE_ARRAYS = ("t", "heading", "reference", "rudder", "rudder_cmd")
 
 _SCHEMA = f"""
