@@ -127,8 +127,9 @@ def test_the_adaptive_mpc_identifies_the_ship_as_learned_does():
     from adpilot.sim import RunSpec
 
     spec = RunSpec.create("mpc-adaptive", ship="kvlcc2", rudder="solas", time_scale="ship")
-    mpc = spec.build_controller()
-    learned = RunSpec.create("learned", ship="kvlcc2", rudder="solas", time_scale="ship").build_controller()
+    # the controllers themselves, without their course-keeping mode (whose learn runs at the inner period)
+    mpc = spec.build_controller().inner
+    learned = RunSpec.create("learned", ship="kvlcc2", rudder="solas", time_scale="ship").build_controller().inner
     assert mpc.cfg.estimator == "nomoto"
     assert mpc.cfg.estimator_params == tuple(CONTROLLER_PRESETS["learned"][1]["params"])
     assert mpc.estimator.tau_s == learned.tau_s

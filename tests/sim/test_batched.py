@@ -49,7 +49,7 @@ def test_rollout_equals_the_reference_engine(name, rudder_name):
     params = np.array([START])
     out = rollout(params, batch, trace=True)
     # START's coefficients (not the shipped ones): the pin does not depend on training
-    ctx = make_controller("learned", ship=model, rudder=rudder, control_period_s=h).context
+    ctx = make_controller("learned", ship=model, rudder=rudder, control_period_s=h).inner.context  # the policy alone
     ctrl = LearnedController(LearnedConfig(params=START), ctx, tau)
     sc = Scenario("two", ((0.0, math.radians(30.0)), (lp * h, math.radians(-30.0))), 2 * lp * h)
     res = simulate(ctrl, sc, ship=model, rudder=rudder, disturbance=DISTURBANCE_PRESETS["none"], dt=h / 5, seed=0)

@@ -236,13 +236,17 @@ def test_the_pid_nomoto_limit_cycle_in_ss5_is_detected_in_both_engines(engine):
     # the limits issue's case: pid-nomoto behind the wave observer built from the true hull and sea
     # (now `observer-clairvoyant`) on the paper hull in ss5, seed 0, hard over both ways with a period
     # of ~48 s for the whole ten minutes; seed 1 keeps its course
-    def spec(seed):
+    # (pid-nomoto's own law: its course-keeping mode off)
+    def spec(seed, keeping="off"):
         return RunSpec.create("pid-nomoto", scenario="course-keeping", rudder="fast", dt_s=0.05, disturbance="ss5",
-                              heading_filter="observer-clairvoyant", seed=seed)  # fmt: skip
+                              heading_filter="observer-clairvoyant", seed=seed,
+                              **{"controller.keeping.mode": keeping})  # fmt: skip
 
     ev = [e for e in run(spec(0), engine).events if e.startswith("limit-cycle")]
     assert (len(ev) == 1 and "period ≈ 4" in ev[0]) or "period ≈ 5" in ev[0]
     assert not [e for e in run(spec(1), engine).events if e.startswith("limit-cycle")]
+    # its course-keeping mode (the default) keeps seed 0's course without one
+    assert not [e for e in run(spec(0, "lq"), engine).events if e.startswith("limit-cycle")]
 
 
 def test_a_limit_cycle_is_counted_on_the_leaderboard():

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import adpilot.control.heading_filter as hf
+from adpilot.control.keeping import for_filter
 from adpilot.sim import RunSpec, run
 from adpilot.sim.scenarios import Scenario
 
@@ -41,7 +42,8 @@ def test_the_observer_is_built_from_the_controllers_model_and_the_estimated_sea(
     spec = RunSpec.create(controller, ship="kvlcc2", time_scale="ship", scenario=KEEP, rudder="solas",
                           disturbance="ss4", heading_filter="observer", seed=3)  # fmt: skip
     res = run(spec)
-    ctrl = spec.build_controller()
+    # the controller as the run steered with it (a course-keeping mode engaged behind the observer)
+    ctrl = for_filter(spec.build_controller(), "observer", spec.dt_s)
     model = ctrl.filter_model()
     plant = spec.plant().nomoto
     assert res.config["simulation"]["heading_filter"] == "observer"

@@ -160,10 +160,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     s.add_argument(
         "--wave-filter",
-        default="none",
+        default="observer",
         metavar="none|notch|observer",
         help="a wave filter that estimates the encounter frequency from the heading itself: a notch there, or "
-        "the observer built from the controller's model (docs/sea.md; default none)",
+        "the observer built from the controller's model (docs/sea.md; default observer)",
     )
     s.add_argument("--talker", default="AP", help="talker ID of the rudder orders (default AP)")
     s.add_argument("--accept-talkers", metavar="LIST", help="accept only these talkers, e.g. HE,II,GP")

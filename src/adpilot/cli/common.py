@@ -174,6 +174,26 @@ def _rudder_flags(args: argparse.Namespace, base):
     )
 
 
+#: The course-keeping mode's flags (control/keeping.py): (flag, argparse dest).
+KEEPING_FLAGS = (
+    ("--keeping", "keeping_mode"),
+    ("--keeping-lambda", "keeping_lambda"),
+    ("--weather-deg", "weather_deg"),
+)
+_KEEPING_KEYS = {"keeping_mode": "mode", "keeping_lambda": "lambda", "weather_deg": "weather_deg"}
+
+
+def keeping_flags(s: argparse.ArgumentParser) -> None:
+    """``--keeping lq|off``, ``--keeping-lambda`` (economy / precision) and ``--weather-deg`` (rudder dead band)."""
+    s.add_argument("--keeping", dest="keeping_mode", choices=("lq", "off"),
+                   help="course-keeping mode while the set-point is held: lq (the steering criterion's law; "
+                   "the default of pid-nomoto, mpc, mpc-adaptive, learned) or off")  # fmt: skip
+    s.add_argument("--keeping-lambda", dest="keeping_lambda", type=float, metavar="LAMBDA",
+                   help="economy / precision: the rudder's weight λ in J = E[ψ̃²] + λ E[δ²] (default 0.1)")  # fmt: skip
+    s.add_argument("--weather-deg", dest="weather_deg", type=float, metavar="DEG",
+                   help="weather setting: the rudder dead band [deg] while keeping (default 0)")  # fmt: skip
+
+
 def _spec_from_args(args: argparse.Namespace):
     """The RunSpec of ``adpilot simulate``: from ``--config`` (a run's config.toml), or from the flags."""
     from ..io import load_toml
@@ -202,6 +222,11 @@ def _spec_from_args(args: argparse.Namespace):
         raise ConfigError(
             "--control-period", args.control_period, "a saved controller keeps the period it was trained with"
         )
+    for flag, key in KEEPING_FLAGS:
+        value = getattr(args, key, None)
+        if value is not None:
+            args.flags[f"controller.keeping.{_KEEPING_KEYS[key]}"] = flag
+            overrides[f"controller.keeping.{_KEEPING_KEYS[key]}"] = value
     rudder = _rudder_flags(args, _rudder(args.rudder))
     sea_given = [(f, k) for f, k, _ in getattr(args, "sea_flags", ()) if getattr(args, k, None) is not None]
     if sea_given:

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
-from .common import _name, _nonneg_int, _path, _rudder_override_flags, _StopFlag
+from .common import _name, _nonneg_int, _path, _rudder_override_flags, _StopFlag, keeping_flags
 from .simulate import SEA_FLAGS
 
 __all__ = ["cmd_sil", "nmea_flag", "open_endpoints", "register", "ship_flags", "spec_of", "speed_value"]
@@ -36,6 +36,7 @@ def ship_flags(s: argparse.ArgumentParser, sea: bool) -> None:
         help="ship (default): dt and the controller's times in the ship's own time (docs/model.md)",
     )
     s.add_argument("--control-period", type=float, help="control period [s] (default: the preset's)")
+    keeping_flags(s)
     _rudder_override_flags(s)
 
 

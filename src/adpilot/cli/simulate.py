@@ -13,6 +13,7 @@ from .common import (
     _path,
     _rudder_override_flags,
     _spec_from_args,
+    keeping_flags,
 )
 
 __all__ = ["SEA_FLAGS", "cmd_simulate", "register"]
@@ -100,6 +101,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="ship: dt and the controller's times rescaled to the ship's own time (L/U)/20 s (docs/model.md)",
     )
     s.add_argument("--control-period", type=float, help="control period [s], a multiple of --dt (default: preset)")
+    keeping_flags(s)
     _rudder_override_flags(s)
     s.add_argument("--settling-band", type=float, default=0.02, help="settling band fraction (default 0.02)")
     _engine_flag(s)

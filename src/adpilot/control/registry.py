@@ -135,7 +135,17 @@ def controller_from_mapping(
         period = control_period_s
     lo, hi = CONTROL_PERIOD_RANGE_S
     period = check_in_range("controller.control_period_s", 0.01 if period is None else period, lo, hi)
-    return _FAMILIES[family](params, _context(ship, rudder, period), ship)
+    keeping = params.pop("keeping", None)
+    ctrl = _FAMILIES[family](params, _context(ship, rudder, period), ship)
+    if keeping is None:
+        return ctrl
+    from .keeping import CourseKeeping, keeping_config_from_mapping
+
+    kc = keeping_config_from_mapping(keeping)
+    if kc.mode == "off":
+        return ctrl
+    p = ship.particulars
+    return CourseKeeping(ctrl, kc, p.length_m / p.speed_mps)
 
 
 def load_controller_preset(path: str | Path) -> dict[str, Any]:
@@ -436,15 +446,15 @@ CONTROLLER_PRESETS.update(
         # model-predictive baselines (optional extra `mpc`): the run's own model; the paper ship's model
         # whatever the ship; that nominal model identified online
         # a PID designed at run time from the ship's own Nomoto model (control/pid_nomoto.py)
-        "pid-nomoto": ("pid-nomoto", {"name": "pid-nomoto"}, 0.05),
+        "pid-nomoto": ("pid-nomoto", {"name": "pid-nomoto", "keeping": {}}, 0.05),
         # the course-keeping limit's controller: knows the hull and the sea (control/lqg.py)
         "lqg": ("lqg", {"name": "lqg"}, 0.5),
-        "mpc": ("mpc", {"name": "mpc", "model": "known"}, 0.5),
+        "mpc": ("mpc", {"name": "mpc", "model": "known", "keeping": {}}, 0.5),
         "mpc-nominal": ("mpc", {"name": "mpc-nominal", "model": "nominal"}, 0.5),
         # identifies the ship as `learned` does (the first-order Nomoto estimate in prime units)
         "mpc-adaptive": (
             "mpc",
-            {"name": "mpc-adaptive", "model": "nominal", "adaptive": True, "estimator": "nomoto"},
+            {"name": "mpc-adaptive", "model": "nominal", "adaptive": True, "estimator": "nomoto", "keeping": {}},
             0.5,
         ),
         # the earlier adaptive MPC: the 12 coefficients of the sampled 3-state model, from the nominal ship
@@ -470,10 +480,10 @@ def _load_packaged_presets() -> None:
             data = None
     if data is not None:
         base = {"params": data["params"], "source": "adpilot/control/presets/learned.json"}
-        CONTROLLER_PRESETS["learned"] = ("learned", {"name": "learned", **base}, LEARNED_PERIOD_S)
+        CONTROLLER_PRESETS["learned"] = ("learned", {"name": "learned", **base, "keeping": {}}, LEARNED_PERIOD_S)
         CONTROLLER_PRESETS["learned-frozen"] = (
             "learned",
-            {"name": "learned-frozen", "learning": False, **base},
+            {"name": "learned-frozen", "learning": False, **base, "keeping": {}},
             LEARNED_PERIOD_S,
         )
     for entry in resources.files(__package__).joinpath("presets").iterdir():

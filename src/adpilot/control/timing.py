@@ -19,6 +19,7 @@ adhdp      warm-start kd (``warm_start_gains[1]``, ``warm_start_gains_limited[1]
 rbf        —                                               ``k`` = (k1 [1/s²] ÷ s², k2 [1/s] ÷ s), also
                                                            ``k_limited``; ``input_scale[1]``
 parallel   its ``actor`` (adhdp) and ``adaptive`` (rbf) tables as above
+keeping    ``keeping.period_s`` (any family's course-keeping mode)
 policy     ``control_period_s`` only (an agent's observation scales are its own)
 ========== ====================================================================================
 
@@ -114,4 +115,6 @@ def scale_controller_table(table: dict[str, Any], factor: float) -> dict[str, An
             _adhdp(t["actor"], s)
         if isinstance(t.get("adaptive"), dict):
             _rbf(t["adaptive"], s)
+    if isinstance(t.get("keeping"), dict):  # the course-keeping mode's own period
+        _mul(t["keeping"], "period_s", s)
     return t

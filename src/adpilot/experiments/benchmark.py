@@ -481,7 +481,8 @@ def benchmark_plan(
         for cell in cells:
             table: Any = ctrl
             if ctrl == "pid-cell":
-                table = pid_tables[f"{cell.ship}:{_tune_step(cell):g}"]
+                # the tuned PID changes course; keeping is the course-keeping mode (control/keeping.py)
+                table = {**pid_tables[f"{cell.ship}:{_tune_step(cell):g}"], "keeping": {}}
             elif ctrl == "mpc-adaptive" and cell.hull.nonlinear:
                 table = ADAPTIVE_FROM_LINEARISATION
             spec = cell.spec(table)

@@ -189,6 +189,9 @@ def simulate_compiled(
     Falls back to the reference engine, with a one-line notice, if numba is unavailable or the
     controller's family has no kernel.
     """
+    from ..control.keeping import for_filter
+
+    controller = for_filter(controller, heading_filter, dt)  # a course-keeping mode engages behind a wave filter
     mod = _compiled()
     stepper = None  # a controller without a kernel: its periods stepped by the kernel's inner loop
     if scenario.change is not None:

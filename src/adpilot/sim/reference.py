@@ -160,6 +160,9 @@ def simulate(
     -------
     SimResult
     """
+    from ..control.keeping import for_filter
+
+    controller = for_filter(controller, heading_filter, dt)  # a course-keeping mode engages behind a wave filter
     ship, rudder, disturbance, seed, rng_noise, rng_ctrl = loop_parts(controller, ship, rudder, disturbance, seed)
     ep = (episode or Episode)(
         ship,

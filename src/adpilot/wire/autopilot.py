@@ -152,6 +152,10 @@ class Autopilot:
         alarm: Callable[[str], None] | None = None,
         rng: np.random.Generator | None = None,
     ) -> None:
+        from ..control.keeping import for_filter
+
+        # a course-keeping mode engages behind the wave filter (the simulator's rule)
+        controller = for_filter(controller, config.wave_filter)
         self.controller = controller
         self.rng = rng
         self.cfg = config

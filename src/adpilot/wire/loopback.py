@@ -122,8 +122,13 @@ def closed_loop(
     heading_deg: float = 30.0,
     duration_s: float = 120.0,
     timeout_s: float = 600.0,
+    wave_filter: str = "none",
 ) -> dict[str, Any]:
-    """Run the loop once; returns the settling times (loop, simulator), their ratio and the order count."""
+    """Run the loop once; returns the settling times (loop, simulator), their ratio and the order count.
+
+    ``wave_filter`` is the autopilot's (``none`` by default here: the simulator's run it is compared
+    with has no filter in calm water).
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     clock = ["--clock", "heading"] if lockstep or speed == "max" else ["--time-factor", str(float(speed))]
@@ -167,6 +172,8 @@ def closed_loop(
                 *clock,
                 "--watchdog-s",
                 "5",
+                "--wave-filter",
+                wave_filter,
                 "--log",
                 str(log),
                 "--quiet",
