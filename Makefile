@@ -5,7 +5,7 @@ BIN     = $(VENV)/bin
 OUT    ?= results
 SEEDS  ?= 20
 
-.PHONY: reproduce reproduce-quick benchmark benchmark-quick learning train-policy test lint bench clean signalk
+.PHONY: reproduce reproduce-quick benchmark benchmark-quick learning train-policy test test-fast lint bench clean signalk
 
 $(BIN)/activate:
 	$(PYTHON) -m venv $(VENV)
@@ -73,6 +73,14 @@ test: $(VENV)/.dev
 	  echo "signalk-server could not be installed: the real-server test will be skipped"; \
 	else echo "npm not found: the Signal K tests will be skipped (pynmea2 still checks every sentence)"; fi
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --durations=30
+
+# the edit loop: the unit tests without the slow-marked statistics, the engine-equivalence grids, the
+# experiments' end-to-end runs and the wire's real processes (all of which `make test` and CI run)
+FAST_IGNORE = --ignore=tests/wire --ignore=tests/experiments --ignore=tests/sim/test_engines.py \
+  --ignore=tests/sim/test_nonlinear_engines.py --ignore=tests/report/test_reproduce.py --ignore=tests/test_robustness.py \
+  --ignore=tests/test_hardening.py --ignore=tests/envs
+test-fast: $(VENV)/.dev
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) -q -m "not slow" $(FAST_IGNORE) --durations=10
 
 lint: $(VENV)/.dev
 	$(BIN)/ruff check .

@@ -164,21 +164,21 @@ PINNED_ACROSS_MACHINES = 1e-9
 
 
 def test_the_reproduction_numbers_did_not_change(quick):
-    """Every number of the quick reproduction equals the one the project gave before issue 16.
+    """Every number of the quick reproduction equals the one the project gave before the scale fleet.
 
-    ``data/table2-quick-before-issue16.csv`` is ``adpilot reproduce --quick``'s table2.csv from the
+    ``data/table2-quick-before-scale-fleet.csv`` is ``adpilot reproduce --quick``'s table2.csv from the
     commit before the ship time scales, the physical-range checks and the new fleet (0e29099): the
     paper's presets keep the paper's numbers, in both modes.
     """
     import math
     from pathlib import Path
 
-    with open(Path(__file__).parent / "data" / "table2-quick-before-issue16.csv") as fh:
+    with open(Path(__file__).parent / "data" / "table2-quick-before-scale-fleet.csv") as fh:
         before = {(r["mode"], r["scenario"], r["leg"], r["controller"], r["metric"]): r for r in csv.DictReader(fh)}
     from adpilot.metrics import COURSE_KEEPING_NAMES
 
     now = {(r["mode"], r["scenario"], r["leg"], r["controller"], r["metric"]): r for r in read_table(quick)}
-    # issue 18 added the course-keeping metrics, issue 19 the learned policy's two rows
+    # the sea added the course-keeping metrics, the learned policy its two rows
     added = {"learned", "learned-frozen"}
     assert {k for k in now if k[4] not in COURSE_KEEPING_NAMES and k[3] not in added} == set(before)
     assert {k[3] for k in now} >= added

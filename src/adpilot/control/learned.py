@@ -445,6 +445,9 @@ class LearnedConfig:
 class LearnedController(Controller):
     """The ``learned`` heading policy (module docstring): ``act`` uses the estimate, ``learn`` updates it."""
 
+    #: No compiled kernel (the engines run it in Python without a notice, as the MPC and the policies).
+    kernel = False
+
     def __init__(self, cfg: LearnedConfig, context: ControlContext, ship_time_s: float) -> None:
         super().__init__(context)
         self.cfg = cfg

@@ -216,3 +216,58 @@ def closed_loop(
         "wall_s": wall,
         "events": meta["events"],
     }
+
+
+def keeping_loop(
+    out: str | Path,
+    *,
+    ship: str = "paper",
+    sea: str = "ss5",
+    duration_s: float = 600.0,
+    seed: int = 0,
+    timeout_s: float = 900.0,
+) -> dict[str, Any]:
+    """Course keeping over the wire: ``adpilot sil --disturbance SEA`` and ``adpilot autopilot`` (no sea given).
+
+    The sil serves the ship in the sea with the marine instruments' noise (0.1° on the compass,
+    0.05 °/s on the rate) in lockstep; the autopilot runs its defaults (``pid-nomoto``, its
+    course-keeping mode behind the honest observer, which estimates the sea from the compass) and
+    holds 0°. Returns the leg's steering criterion J (after the first minute, as the simulator
+    scores it), J* of the hull in that sea, their ratio, and the run's events.
+    """
+    from ..experiments.keeping_limit import keeping_limit
+    from ..sim import RunSpec
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sil = start(
+        ["sil", "--particulars", ship, "--disturbance", sea, "--seed", str(seed), "--rudder-from", "external",
+         "--speed", "max", "--lockstep", "--wait-clients", "1", "--duration", str(duration_s),
+         "--heading-deg", "0", "--heading-noise-deg", "0.1", "--rate-noise-degps", "0.05",
+         "--nmea", "tcp-listen://127.0.0.1:0", "--out", str(out / "sil"), "--quiet"]
+    )  # fmt: skip
+    ap = None
+    try:
+        port = wait_port(sil)
+        ap = start(
+            ["autopilot", "--particulars", ship, "--nmea", f"tcp://127.0.0.1:{port}", "--engage", "--clock",
+             "heading", "--heading-deg", "0", "--watchdog-s", "5", "--log", str(out / "autopilot.jsonl"), "--quiet"]
+        )  # fmt: skip
+        sil.wait(timeout=timeout_s)
+    finally:
+        for p in (ap, sil):
+            if p is not None and p.poll() is None:
+                p.terminate()
+                try:
+                    p.wait(30)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+    meta = json.loads((out / "sil" / "metrics.json").read_text())
+    leg = meta["legs"][0]
+    # J* at the autopilot's control period (its course-keeping law's: 0.05 s in the paper ship's time)
+    spec = RunSpec.create("pid-tuned", ship=ship, disturbance=sea, time_scale="ship", rudder="fast", dt_s=0.05)
+    limit = keeping_limit(spec.plant(), spec.disturbance, sensors="marine", period_s=spec.dt_s)
+    j = float(leg.get("steering_cost", math.nan))
+    return {"ship": ship, "sea": sea, "J": j, "J_star": limit["J"], "ratio": j / limit["J"], "events": meta["events"],
+            "rudder_rate_rms_degps": leg.get("rudder_rate_rms_degps"),
+            "reversals_per_min": leg.get("rudder_reversals_per_min")}  # fmt: skip

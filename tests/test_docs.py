@@ -1,0 +1,114 @@
+"""The README and docs/: short, no history, every command real, every quoted number the one in its CSV."""
+
+from __future__ import annotations
+
+import csv
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+DOCS = sorted((ROOT / "docs").glob("*.md"))
+
+
+def test_the_readme_is_short():
+    assert README.count("\n") <= 250
+
+
+@pytest.mark.parametrize("path", [ROOT / "README.md", *DOCS], ids=lambda p: p.name)
+def test_no_issue_numbers_in_the_readme_or_the_docs(path):
+    text = path.read_text(encoding="utf-8")
+    assert not re.findall(r"(?i)\bissues?[ -]?\d+", text)
+
+
+def test_every_doc_the_readme_names_exists():
+    for name in set(re.findall(r"`((?:docs/)?[\w./-]+\.(?:md|py|png))`", README)):
+        if name.startswith(("docs/", "examples/", "CHANGELOG")):
+            assert (ROOT / name).exists(), name
+    for img in re.findall(r"\]\(([^)]+\.png)\)", README):
+        assert (ROOT / img).is_file(), img
+
+
+def _sh_commands(text: str) -> list[str]:
+    out = []
+    for block in re.findall(r"```sh\n(.*?)```", text, flags=re.S):
+        joined = block.replace("\\\n", " ")
+        for line in joined.splitlines():
+            line = line.split("  #", 1)[0].strip()
+            if line:
+                out.append(line)
+    return out
+
+
+def test_every_readme_command_is_a_real_command():
+    """``make`` targets exist; every ``adpilot`` line parses with the real parser (its flags, its values)."""
+    from adpilot.cli import build_parser
+
+    makefile = (ROOT / "Makefile").read_text(encoding="utf-8")
+    cmds = _sh_commands(README)
+    assert len(cmds) >= 8
+    for cmd in cmds:
+        words = shlex.split(cmd)
+        while words and "=" in words[0] and not words[0].startswith("-"):
+            words = words[1:]  # PYTHONPATH=examples ...
+        if words[0] == "make":
+            assert re.search(rf"^{re.escape(words[1])}:", makefile, flags=re.M), cmd
+            continue
+        assert words[0] == "adpilot", cmd
+        build_parser().parse_args(words[1:])  # argparse exits (a SystemExit) on an unknown flag
+
+
+def test_the_readme_one_run_commands_run(tmp_path, monkeypatch):
+    """The section "One run": the simulation in ss5, the limit and the bound, for real."""
+    from adpilot.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    cmds = [c for c in _sh_commands(README) if c.startswith(("adpilot simulate", "adpilot limit", "adpilot bound"))]
+    assert len(cmds) == 3
+    for cmd in cmds:
+        assert main(shlex.split(cmd)[1:]) == 0, cmd
+    assert (tmp_path / "run" / "metrics.json").is_file() and (tmp_path / "bound" / "summary.json").is_file()
+
+
+def _table_rows(text: str, header_start: str) -> list[list[str]]:
+    lines = text.splitlines()
+    i = next(k for k, line in enumerate(lines) if line.startswith(header_start))
+    rows = []
+    for line in lines[i + 2 :]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip("|").split("|")])
+    return rows
+
+
+def test_the_readme_results_table_is_its_csv():
+    """Every number of the README's fleet table is `docs/data/benchmark-controllers.csv`'s (size class all)."""
+    data = {r["controller"]: r for r in csv.DictReader((ROOT / "docs/data/benchmark-controllers.csv").open())
+            if r["size_class"] == "all"}  # fmt: skip
+    rows = _table_rows(README, "| controller | knows the ship |")
+    assert len(rows) >= 5
+    for name, _knows, geo, worst, good in rows:
+        r = data[name.split("`")[1]]
+        assert geo == f"{float(r['geomean_ratio']):.3f}", name
+        w = float(r["worst_ratio"])
+        assert worst == ("never settles" if w == float("inf") else f"{w:.2f}"), name
+        assert good == f"{round(100 * float(r['good_share']))} %", name
+
+
+def _patterns(text: str) -> list[re.Pattern]:
+    pats = []
+    for tok in re.findall(r"`([\w.{},*-]+(?:\.(?:csv|json)|\*))`", text):
+        rx = re.escape(tok).replace(r"\*", ".*")
+        rx = re.sub(r"\\\{(\d)\\\.\\\.(\d)\\\}", r"[\1-\2]", rx)
+        rx = re.sub(r"\\\{([^}]*)\\\}", lambda m: "(" + m.group(1).replace(",", "|").replace("\\", "") + ")", rx)
+        pats.append(re.compile(rx + "$"))
+    return pats
+
+
+def test_every_data_file_has_its_command_in_docs_data_md():
+    pats = _patterns((ROOT / "docs" / "data.md").read_text(encoding="utf-8"))
+    missing = [f.name for f in sorted((ROOT / "docs" / "data").iterdir()) if not any(p.match(f.name) for p in pats)]
+    assert not missing
