@@ -3,7 +3,8 @@ import pytest
 
 from adpilot.control.base import ControlContext, Controller
 from adpilot.errors import ConfigError
-from adpilot.plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise, disturbance_preset
+from adpilot.plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from adpilot.plant.sea import disturbance_preset
 from adpilot.sim.scenarios import Scenario
 from adpilot.simulate import simulate
 

@@ -9,7 +9,6 @@ import pytest
 from scipy import integrate, optimize
 
 from adpilot.errors import ConfigError
-from adpilot.plant.disturbance import disturbance_from_mapping, disturbance_preset
 from adpilot.plant.sea import (
     BLENDERMANN,
     DAVENPORT_KAPPA,
@@ -19,6 +18,8 @@ from adpilot.plant.sea import (
     SeaState,
     blendermann_coefficients,
     davenport,
+    disturbance_from_mapping,
+    disturbance_preset,
     encounter_frequency,
     gauss_markov,
     gust_series,

@@ -42,7 +42,7 @@ def _curriculum(args: argparse.Namespace):
 def cmd_train(args: argparse.Namespace) -> int:
     """``adpilot train``: pre-train a learning controller and save it."""
     from ..experiments.train import train_controller
-    from ..plant.disturbance import disturbance_preset
+    from ..plant.sea import disturbance_preset
     from ..sim.scenarios import get_scenario
 
     if (args.scenario is None) == (not args.curriculum):

@@ -52,7 +52,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from ..control.pid import PIDController
     from ..control.registry import make_controller
     from ..experiments.tune import tune_pid
-    from ..plant.disturbance import disturbance_preset
+    from ..plant.sea import disturbance_preset
     from ..report.tune_report import write_tune
     from ..sim.scenarios import get_scenario
 

@@ -293,8 +293,7 @@ def _build_pid_nomoto(params: dict[str, Any], ctx: ControlContext, ship: ShipMod
 def _build_lqg(params: dict[str, Any], ctx: ControlContext, ship: ShipModel) -> Controller:
     import math
 
-    from ..plant.disturbance import disturbance_from_mapping
-    from ..plant.sea import SeaState
+    from ..plant.sea import SeaState, disturbance_from_mapping
     from .lqg import DEFAULT_LAMBDA, LQGController, keeping_model, lqg_design
 
     p = dict(params)

@@ -40,7 +40,7 @@ from ..control.base import rudder_scale, utility_eq28
 from ..control.observation import ObservationSpec, observation_vector
 from ..errors import ConfigError
 from ..plant.actuator import rudder_preset
-from ..plant.disturbance import disturbance_preset
+from ..plant.sea import disturbance_preset
 from ..plant.ship.fleet import ORIGINAL_FLEET, fleet_ship
 from ..plant.ship.nonlinear import NONLINEAR_HULLS, plant_by_name
 from ..sim.episode import Episode, build_result

@@ -18,15 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, check_nonnegative
+from ..errors import check_nonnegative
 
-__all__ = [
-    "DISTURBANCE_PRESETS",
-    "WhiteNoise",
-    "all_disturbance_presets",
-    "disturbance_from_mapping",
-    "disturbance_preset",
-]
+__all__ = ["DISTURBANCE_PRESETS", "WhiteNoise"]
 
 
 @dataclass(frozen=True)
@@ -96,35 +90,3 @@ DISTURBANCE_PRESETS: dict[str, WhiteNoise] = {
     "none": WhiteNoise(name="none"),
     "default": WhiteNoise(0.005, 5e-5, 5e-5, name="default"),
 }
-
-
-def all_disturbance_presets() -> dict:
-    """Every disturbance preset: the eq-27 white noise and the sea states.
-
-    White noise: ``none``, ``default``; sea states: ``calm``, ``ss3``–``ss6`` (:data:`adpilot.plant.sea.SEA_PRESETS`).
-    """
-    from .sea import SEA_PRESETS
-
-    return {**DISTURBANCE_PRESETS, **SEA_PRESETS}
-
-
-def disturbance_preset(name: str):
-    """Look up a disturbance preset by name (white noise or a sea state)."""
-    presets = all_disturbance_presets()
-    if not isinstance(name, str) or name not in presets:
-        raise ConfigError("disturbance", name, f"unknown preset; allowed: {sorted(presets)} or a table")
-    return presets[name]
-
-
-def disturbance_from_mapping(data, where: str = "disturbance"):
-    """A disturbance from its table: a :class:`WhiteNoise`, or a sea state (``type = "sea"``)."""
-    from ..config import config_from_mapping
-    from .sea import sea_from_mapping
-
-    if isinstance(data, str):
-        return disturbance_preset(data)
-    if isinstance(data, dict) and data.get("type") == "sea":
-        return sea_from_mapping(data, where)
-    if isinstance(data, dict) and "type" in data:
-        raise ConfigError(f"{where}.type", data["type"], "must be 'sea' (or left out for the white noise)")
-    return config_from_mapping(WhiteNoise, data, where)

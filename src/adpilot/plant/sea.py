@@ -61,8 +61,11 @@ __all__ = [
     "SEA_PRESETS",
     "SeaInputs",
     "SeaState",
+    "all_disturbance_presets",
     "blendermann_coefficients",
     "davenport",
+    "disturbance_from_mapping",
+    "disturbance_preset",
     "encounter_frequency",
     "gust_series",
     "jonswap",
@@ -655,3 +658,37 @@ def wave_yaw_step(
     x1 = x1 + (dt / 6.0) * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
     x2 = x2 + (dt / 6.0) * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
     return x1, x2, k * x2, k * (-w2 * x1 - zw * x2)
+
+
+# ---------------------------------------------------------------------------------------------
+# every disturbance preset (the eq-27 white noise of adpilot.plant.disturbance and the sea states)
+# ---------------------------------------------------------------------------------------------
+
+
+def all_disturbance_presets() -> dict:
+    """Every disturbance preset: the eq-27 white noise and the sea states.
+
+    White noise: ``none``, ``default``; sea states: ``calm``, ``ss3``–``ss6`` (:data:`adpilot.plant.sea.SEA_PRESETS`).
+    """
+    return {**DISTURBANCE_PRESETS, **SEA_PRESETS}
+
+
+def disturbance_preset(name: str):
+    """Look up a disturbance preset by name (white noise or a sea state)."""
+    presets = all_disturbance_presets()
+    if not isinstance(name, str) or name not in presets:
+        raise ConfigError("disturbance", name, f"unknown preset; allowed: {sorted(presets)} or a table")
+    return presets[name]
+
+
+def disturbance_from_mapping(data, where: str = "disturbance"):
+    """A disturbance from its table: a :class:`WhiteNoise`, or a sea state (``type = "sea"``)."""
+    from ..config import config_from_mapping
+
+    if isinstance(data, str):
+        return disturbance_preset(data)
+    if isinstance(data, dict) and data.get("type") == "sea":
+        return sea_from_mapping(data, where)
+    if isinstance(data, dict) and "type" in data:
+        raise ConfigError(f"{where}.type", data["type"], "must be 'sea' (or left out for the white noise)")
+    return config_from_mapping(WhiteNoise, data, where)

@@ -36,8 +36,8 @@ from typing import Any
 
 from ..errors import ConfigError, short_repr
 from ..plant.actuator import RUDDER_PRESETS, RudderLimits
-from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise, all_disturbance_presets, disturbance_from_mapping
-from ..plant.sea import SeaState
+from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
+from ..plant.sea import SeaState, all_disturbance_presets, disturbance_from_mapping
 from ..plant.ship import PAPER_SHIP, ShipModel, ShipParticulars
 from ..plant.ship.nonlinear import NonlinearHull, NonlinearShip, control_model, plant_of, ship_from_mapping
 from .plant import INTEGRATORS, check_run_size, check_seed
