@@ -23,13 +23,13 @@ same limits can do better. The continuous-time answer differs by at most about o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog
 
 from ..errors import ConfigError, check_finite_positive
 from ..plant.integrate import zoh_discretise
+from ..sim.result import BoundResult
 
 __all__ = [
     "BoundResult",
@@ -38,43 +38,6 @@ __all__ = [
     "min_time_settle_in_band",
     "time_optimal_bounds",
 ]
-
-
-@dataclass(frozen=True)
-class BoundResult:
-    """A time-optimal solution.
-
-    Attributes
-    ----------
-    kind : str
-        "first-reach", "reach-and-stop" or "settle-in-band".
-    time_s : float
-        The minimum time [s] (NaN if infeasible within the search horizon).
-    h : float
-        Grid step of the solution [s].
-    rudder : ndarray (N,)
-        Optimal rudder sequence [rad], δ_k held over [k h, (k+1) h].
-    states : ndarray (N+1, 3)
-        [v, r, ψ] on the grid.
-    tail_s : float
-        Settle-in-band only: the tail used [s] (0 for the other kinds).
-    tail_converged : bool
-        Settle-in-band only: True when doubling the tail was checked not to lower the bound by a
-        grid step.
-    """
-
-    kind: str
-    time_s: float
-    h: float
-    rudder: np.ndarray
-    states: np.ndarray
-    tail_s: float = 0.0
-    tail_converged: bool = False
-
-    @property
-    def t(self) -> np.ndarray:
-        """Grid times [s]."""
-        return np.arange(self.states.shape[0]) * self.h
 
 
 #: Largest LP horizon (grid steps, including the tail): about 1000 s at the default 0.25 s grid.

@@ -23,6 +23,7 @@ from ..errors import ConfigError
 from ..io import atomic_write_text, json_clean
 from ..plant.actuator import RUDDER_PRESETS
 from ..plant.ship.model import ShipModel
+from ..published import FIGURES, PAPER_COLUMN, PAPER_TABLE2, TABLE2_METRICS
 from ..sim.scenarios import SCENARIOS
 
 __all__ = [
@@ -37,38 +38,6 @@ __all__ = [
     "default_cells",
     "extra_mode",
 ]
-
-#: The paper's Table 2 (S1, paper mode): controller label → metric → value.
-PAPER_TABLE2: dict[str, dict[str, float]] = {
-    "pid": {
-        "max_response_deg": 111.1079,
-        "overshoot_pct": 23.29,
-        "delay_time_s": 2.1400,
-        "rise_time_s": 5.4600,
-        "peak_time_s": 10.8650,
-        "settling_time_s": 22.5850,
-    },
-    "parallel": {
-        "max_response_deg": 90.0,
-        "overshoot_pct": 0.0,
-        "delay_time_s": 7.5535,
-        "rise_time_s": 23.9995,
-        "peak_time_s": 23.9995,
-        "settling_time_s": 16.3405,
-    },
-}
-
-#: Which paper column a controller label corresponds to.
-PAPER_COLUMN = {"pid-paper": "pid", "parallel": "parallel", "parallel-paper": "parallel"}
-
-TABLE2_METRICS = (
-    "max_response_deg",
-    "overshoot_pct",
-    "delay_time_s",
-    "rise_time_s",
-    "peak_time_s",
-    "settling_time_s",
-)
 
 
 PAPER_CONTROLLERS = (
@@ -164,26 +133,6 @@ def extra_mode(spec: str) -> tuple[str, str]:
     if spec.endswith(".toml"):
         return "realistic", f"{Path(spec).stem} (preset)"
     return "realistic", spec
-
-
-#: figure name → (scenario by mode, controller labels, title)
-FIGURES: dict[str, tuple[dict[str, str], tuple[str, ...], str]] = {
-    "fig5": (
-        {"paper": "turn-90", "realistic": "turn-90-long"},
-        ("pid-paper", "pid-fast", "pid-tuned", "parallel", "parallel-paper"),
-        "Fig. 5: 90° course change, PID vs parallel action-network ADHDP",
-    ),
-    "fig6": (
-        {"paper": "narrow-river", "realistic": "narrow-river-long"},
-        ("pid-paper", "pid-fast", "pid-tuned", "parallel", "parallel-paper"),
-        "Fig. 6: narrow-river sequence, PID vs parallel action-network ADHDP",
-    ),
-    "fig7": (
-        {"paper": "narrow-river", "realistic": "narrow-river-long"},
-        ("adhdp", "adhdp-paper", "parallel"),
-        "Fig. 7: narrow-river sequence, ADHDP alone vs parallel action-network ADHDP",
-    ),
-}
 
 
 def _progress(msg: str) -> None:

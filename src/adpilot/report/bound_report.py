@@ -12,8 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..experiments.bound import BoundResult
 from ..io import write_csv, write_json
+from ..sim.result import BoundResult
 from .figures import _STYLE, save_figure
 
 __all__ = ["write_bound"]

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..experiments.paper import FIGURES, PAPER_COLUMN, PAPER_TABLE2, TABLE2_METRICS
 from ..io import write_csv
 from ..metrics import LEG_METRIC_NAMES
+from ..published import FIGURES, PAPER_COLUMN, PAPER_TABLE2, TABLE2_METRICS
 from ..sim.scenarios import SCENARIOS
 from .figures import Band, plot_bands
 

@@ -1,4 +1,4 @@
-"""The immutable result of one run, shared by every engine."""
+"""The immutable results the report draws: one run's (every engine's), and a time-optimal solution's."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SimResult", "frozen_array"]
+__all__ = ["BoundResult", "SimResult", "frozen_array"]
 
 
 def frozen_array(a: Any) -> np.ndarray:
@@ -79,3 +79,40 @@ class SimResult:
         from ..control.base import wrap_angles
 
         return wrap_angles(self.reference - self.heading)
+
+
+@dataclass(frozen=True)
+class BoundResult:
+    """A time-optimal solution.
+
+    Attributes
+    ----------
+    kind : str
+        "first-reach", "reach-and-stop" or "settle-in-band".
+    time_s : float
+        The minimum time [s] (NaN if infeasible within the search horizon).
+    h : float
+        Grid step of the solution [s].
+    rudder : ndarray (N,)
+        Optimal rudder sequence [rad], δ_k held over [k h, (k+1) h].
+    states : ndarray (N+1, 3)
+        [v, r, ψ] on the grid.
+    tail_s : float
+        Settle-in-band only: the tail used [s] (0 for the other kinds).
+    tail_converged : bool
+        Settle-in-band only: True when doubling the tail was checked not to lower the bound by a
+        grid step.
+    """
+
+    kind: str
+    time_s: float
+    h: float
+    rudder: np.ndarray
+    states: np.ndarray
+    tail_s: float = 0.0
+    tail_converged: bool = False
+
+    @property
+    def t(self) -> np.ndarray:
+        """Grid times [s]."""
+        return np.arange(self.states.shape[0]) * self.h
