@@ -190,18 +190,17 @@ def keeping_gains(
     return _dlqr(Ad, Bd, Qd, Nd, Rd), w0
 
 
-def prior_model(ship_time_s: float, rudder_sign: float, max_rudder_rad: float) -> tuple[float, float] | None:
+def prior_model(ship_time_s: float, rudder_sign: float, max_rudder_rad: float, params) -> tuple[float, float] | None:
     """The first-order Nomoto prior (K [1/s], T [s]) that ``learned`` and ``mpc-adaptive`` start from.
 
-    What a controller that knows only the ship time L/U [s] may assume (the shipped policy's prior
-    coefficients, in the ship's own time); None if no policy is installed.
+    What a controller that knows only the ship time L/U [s] may assume: the prior of the policy
+    coefficients ``params`` (the shipped policy's, given by the registry) in the ship's own time;
+    None without them.
     """
     from .learned import NomotoEstimator
-    from .registry import CONTROLLER_PRESETS
 
-    if "learned" not in CONTROLLER_PRESETS:
+    if params is None:
         return None
-    params = CONTROLLER_PRESETS["learned"][1]["params"]
     return NomotoEstimator(params, ship_time_s, rudder_sign, max_rudder_rad).prior_nomoto()
 
 
@@ -292,11 +291,13 @@ class CourseKeeping(Controller):
         The keeping settings.
     ship_time_s : float
         L/U [s], for the prior model when ``inner`` has none.
+    prior_params : sequence of float, optional
+        The policy coefficients whose prior that model is (:func:`prior_model`).
     """
 
     kernel = False
 
-    def __init__(self, inner: Controller, cfg: KeepingConfig, ship_time_s: float) -> None:
+    def __init__(self, inner: Controller, cfg: KeepingConfig, ship_time_s: float, prior_params=None) -> None:
         super().__init__(inner.context)
         self.inner = inner
         self.keeping = cfg
@@ -307,7 +308,7 @@ class CourseKeeping(Controller):
         model = inner.filter_model()
         self.law_model_source = "controller"
         if model is None:
-            model = prior_model(ship_time_s, ctx.rudder_sign, ctx.max_rudder_rad)
+            model = prior_model(ship_time_s, ctx.rudder_sign, ctx.max_rudder_rad, prior_params)
             self.law_model_source = "prior"
         if model is None:
             raise ConfigError(

@@ -145,7 +145,8 @@ def controller_from_mapping(
     if kc.mode == "off":
         return ctrl
     p = ship.particulars
-    return CourseKeeping(ctrl, kc, p.length_m / p.speed_mps)
+    prior = CONTROLLER_PRESETS["learned"][1]["params"] if "learned" in CONTROLLER_PRESETS else None
+    return CourseKeeping(ctrl, kc, p.length_m / p.speed_mps, prior)
 
 
 def load_controller_preset(path: str | Path) -> dict[str, Any]:
