@@ -112,3 +112,21 @@ def test_every_data_file_has_its_command_in_docs_data_md():
     pats = _patterns((ROOT / "docs" / "data.md").read_text(encoding="utf-8"))
     missing = [f.name for f in sorted((ROOT / "docs" / "data").iterdir()) if not any(p.match(f.name) for p in pats)]
     assert not missing
+
+
+def test_the_readme_sea_numbers_are_the_keeping_csvs():
+    """The course-keeping mode's J ÷ J* range (geometric means over the linear keeping cells), with and without it."""
+    import math
+
+    rows = list(csv.DictReader((ROOT / "docs/data/keeping-mode.csv").open()))
+
+    def geo(c, mode):
+        xs = [float(r["J_over_J_star"]) for r in rows if r["controller"] == c and r["keeping"] == mode
+              and r["manoeuvre"] == "keep" and r["ship"] in ("paper", "kvlcc2", "ulcv-400")]  # fmt: skip
+        return math.exp(sum(map(math.log, xs)) / len(xs))
+
+    names = ("pid-nomoto", "mpc", "mpc-adaptive", "learned")
+    on = [geo(c, "lq") for c in names]
+    off = [geo(c, "off") for c in names]
+    assert f"at {min(on):.2f}–{max(on):.2f}× the LQG limit J*" in README
+    assert f"{min(off):.2f}–{max(off):.2f}×" in README
