@@ -71,6 +71,33 @@ def test_the_readme_one_run_commands_run(tmp_path, monkeypatch):
     for cmd in cmds:
         assert main(shlex.split(cmd)[1:]) == 0, cmd
     assert (tmp_path / "run" / "metrics.json").is_file() and (tmp_path / "bound" / "summary.json").is_file()
+    # "no controller can reach 90° before 50.7 s": the bound just computed
+    import json
+
+    first = json.loads((tmp_path / "bound" / "summary.json").read_text())["times_s"]["first-reach"]
+    assert f"no controller can reach 90° before {first:.1f} s" in README
+
+
+def test_the_readme_reproduction_numbers_are_the_codes():
+    """ "every Table 2 PID number within 2.4 %" (the largest deviation, rounded up to 0.1 %), "over 20
+    seeds" (reproduce's default), "a fleet of 15 hulls" (the benchmark's)."""
+    import inspect
+    import math
+
+    from adpilot.control import make_controller
+    from adpilot.experiments.benchmark import BENCH_FLEET
+    from adpilot.experiments.reproduce import reproduce
+    from adpilot.metrics import leg_metrics
+    from adpilot.published import PAPER_TABLE2
+    from adpilot.sim.scenarios import SCENARIOS
+    from adpilot.simulate import simulate
+
+    m = leg_metrics(simulate(make_controller("pid-paper"), SCENARIOS["turn-90"], seed=0))[0]
+    worst = max(abs(m[k] / v - 1.0) for k, v in PAPER_TABLE2["pid"].items())
+    assert f"every Table 2 PID number within {math.ceil(1000 * worst) / 10:.1f} %" in README
+    seeds = inspect.signature(reproduce).parameters["seeds"].default
+    assert f"over {seeds} seeds" in README
+    assert f"On a fleet of {len(BENCH_FLEET)} hulls" in README
 
 
 def _table_rows(text: str, header_start: str) -> list[list[str]]:

@@ -35,6 +35,7 @@ def test_no_top_level_module_is_a_layer_in_disguise():
         "experiments",
         "io",
         "metrics",
+        "published",
         "plant",
         "report",
         "sim",

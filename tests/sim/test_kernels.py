@@ -17,6 +17,7 @@ pytestmark = pytest.mark.skipif(not compiled_available(), reason="numba is not i
 
 if compiled_available():
     from adpilot.sim import compiled as C
+    from adpilot.sim import kernel_nets as N
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 
@@ -38,13 +39,13 @@ def test_network_passes_are_bit_identical(sizes, bias, output):
     p = mlp_init(rng, sizes, bias=bias, init_range=0.8)
     if bias:
         p = {k: (v + rng.normal(0, 0.3, v.shape) if k.startswith("b") else v) for k, v in p.items()}
-    W, b, sz, has_b = C._pack_net(p)
+    W, b, sz, has_b = N._pack_net(p)
     assert has_b == bias
     for _ in range(20):
         x = rng.normal(0, 2, sizes[0])
         y, acts = mlp_forward(p, x, output)
         kacts = np.zeros((len(sizes), W.shape[1]))
-        ky = C._fwd(W, b, sz, bias, output == "bipolar", x, kacts)
+        ky = N._fwd(W, b, sz, bias, output == "bipolar", x, kacts)
         assert ky == y[0]
         for i, a in enumerate(acts):
             assert np.array_equal(kacts[i, : a.size], a)
@@ -52,12 +53,12 @@ def test_network_passes_are_bit_identical(sizes, bias, output):
         grads, dx = mlp_backward(p, acts, np.array([dy]), output)
         gW, gb = np.zeros_like(W), np.zeros_like(b)
         delta, tmp = np.zeros(W.shape[1]), np.zeros(W.shape[1])
-        C._bwd(W, sz, bias, output == "bipolar", kacts, dy, gW, gb, delta, tmp, True)
+        N._bwd(W, sz, bias, output == "bipolar", kacts, dy, gW, gb, delta, tmp, True)
         assert np.array_equal(delta[: sizes[0]], dx)
-        kg = C._unpack_net(gW, gb, sz, bias)
+        kg = N._unpack_net(gW, gb, sz, bias)
         for k in grads:
             assert np.array_equal(kg[k], grads[k]), k
-    assert C._unpack_net(W, b, sz, bias).keys() == p.keys()
+    assert N._unpack_net(W, b, sz, bias).keys() == p.keys()
 
 
 def test_warm_start_kernel_matches_the_numpy_fit():
