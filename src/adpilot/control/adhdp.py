@@ -28,10 +28,6 @@ clipping, weight normalisation, and the warm start of the actor. Divergence (non
 exploding Q or weights) is detected: learning stops, the last finite weights are kept, and the
 agent reports it (``diverged``), never silently.
 
-Why one module of ~950 lines: the agent's online and replay updates, the pure batch functions they
-call (critic and actor gradients, Adam, Polyak, n-step returns), the replay buffer and
-``state_dict`` share one state layout (the arrays a saved controller holds); they change together.
-
 Experience replay (``replay_size`` > 0, for training from random weights; all off by default, the
 paper's agent learns from the present transition only): transitions go into a ring buffer as
 n-step returns (``n_step``) of the utility divided by ``utility_scale``; every step
@@ -41,481 +37,76 @@ tracking the live ones by Polyak averaging (``target_tau``; 0 = the live network
 the optimiser is plain gradient descent (the paper's) or Adam (``optimizer``). The actor minimises
 the critic's Q (or ½Q²) on the sampled states, its gradient through ∂Q/∂u as in eq (15).
 
-The per-step math is in pure functions (:func:`critic_value`, :func:`critic_td_step`,
-:func:`critic_paper_step`, :func:`actor_step`) on dicts of arrays.
+Three modules, one idea each: :mod:`.adhdp_config` (the options, :class:`ADHDPConfig`, and the
+learning-rate :class:`Schedule`), :mod:`.adhdp_math` (the per-step and batch math as pure functions
+on dicts of arrays: :func:`critic_value`, :func:`critic_td_step`, :func:`critic_paper_step`,
+:func:`actor_step`, the batch gradients, Adam, Polyak, n-step returns, and the replay buffer) and
+this one (the agent, which holds the state and calls them). Every name is importable from here.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..config import config_from_mapping, config_to_dict
-from ..errors import ConfigError, check_finite_positive, check_in_range, check_int, check_nonnegative
+from ..errors import ConfigError, check_finite_positive
+from .adhdp_config import (
+    ACTOR_OBJECTIVES,
+    CRITIC_FORMS,
+    MAX_HIDDEN_LAYERS,
+    MAX_HIDDEN_UNITS,
+    MAX_REPLAY,
+    OPTIMIZERS,
+    ADHDPConfig,
+    Schedule,
+    schedule_at,
+)
+from .adhdp_math import (
+    ADAM_BETAS,
+    ADAM_EPS,
+    ReplayBuffer,
+    UpdateOptions,
+    _apply,
+    _clip,
+    _finite_and_bounded,
+    actor_batch_grads,
+    actor_step,
+    adam_step,
+    critic_batch_grads,
+    critic_paper_step,
+    critic_td_step,
+    critic_value,
+    n_step_return,
+    polyak,
+)
 from .networks import Params, mlp_backward, mlp_forward, mlp_init
 
 __all__ = [
+    "ACTOR_OBJECTIVES",
+    "ADAM_BETAS",
+    "ADAM_EPS",
+    "CRITIC_FORMS",
+    "MAX_HIDDEN_LAYERS",
+    "MAX_HIDDEN_UNITS",
+    "MAX_REPLAY",
+    "OPTIMIZERS",
     "ADHDPAgent",
     "ADHDPConfig",
+    "ReplayBuffer",
     "Schedule",
     "UpdateOptions",
+    "actor_batch_grads",
     "actor_step",
+    "adam_step",
+    "critic_batch_grads",
     "critic_paper_step",
     "critic_td_step",
     "critic_value",
+    "n_step_return",
+    "polyak",
     "schedule_at",
 ]
-
-CRITIC_FORMS = ("paper", "td")
-#: Limits on the network sizes a configuration may ask for (documented in docs/files.md).
-MAX_HIDDEN_LAYERS = 4
-MAX_HIDDEN_UNITS = 256
-ACTOR_OBJECTIVES = ("half-q-squared", "q")
-OPTIMIZERS = ("sgd", "adam")
-#: Largest replay buffer a configuration may ask for (transitions).
-MAX_REPLAY = 1_000_000
-
-
-@dataclass(frozen=True)
-class Schedule:
-    """A learning rate decaying exponentially in time from ``initial`` toward ``final``.
-
-    lr(t) = final + (initial − final)·exp(−t/time_constant); ``time_constant = inf`` is constant.
-    Time is in seconds for a plant with a control period, or in steps (period 1).
-    """
-
-    initial: float = 0.01
-    final: float = 0.001
-    time_constant: float = math.inf
-
-    def __post_init__(self) -> None:
-        check_nonnegative("schedule.initial", self.initial)
-        check_nonnegative("schedule.final", self.final)
-        tc = self.time_constant
-        if isinstance(tc, bool) or not (isinstance(tc, (int, float)) and tc > 0):
-            raise ConfigError("schedule.time_constant", self.time_constant, "must be > 0 (inf for constant)")
-
-    def at(self, t: float) -> float:
-        """Learning rate at time ``t``."""
-        return schedule_at(self.initial, self.final, self.time_constant, t)
-
-
-def schedule_at(initial: float, final: float, time_constant: float, t: float) -> float:
-    """Final + (initial − final)·exp(−t/time_constant); ``initial`` if the time constant is infinite."""
-    if math.isinf(time_constant):
-        return initial
-    return final + (initial - final) * math.exp(-t / time_constant)
-
-
-@dataclass(frozen=True)
-class ADHDPConfig:
-    """Options of the ADHDP agent.
-
-    Parameters
-    ----------
-    critic_hidden, actor_hidden : tuple of int
-        Hidden layer sizes (paper: one hidden layer each; sizes not given; Si & Wang use 6).
-    init_range : float
-        Initial weights uniform in ±init_range.
-    critic_bias : bool
-        Biases in the critic. Paper: none. Default True: a bias-free critic is an odd function of
-        its input and cannot represent a cost ≥ 0.
-    actor_bias : bool
-        Biases in the actor. Paper: none (default False): an odd actor gives u(0) = 0.
-    alpha : float
-        Discount α in (0, 1] (eq 2).
-    critic_lr, actor_lr : Schedule
-        Learning-rate schedules l_c(t), l_a(t) (eqs 8, 15; "decreases to a very small value").
-    critic_update : {"paper", "td"}
-        Critic update form (module docstring).
-    actor_objective : {"half-q-squared", "q"}
-        Actor objective (module docstring).
-    critic_cycles, actor_cycles : int
-        Internal training cycles per step (Si & Wang 2001: N_c, N_a); 1 = one gradient step.
-    critic_threshold, actor_threshold : float
-        Stop the cycles when |e_c| < critic_threshold, or E_a < actor_threshold.
-    grad_clip : float
-        Clip each update's gradient to this global norm; 0 = off (paper).
-    weight_max_norm : float
-        After each update rescale any weight matrix whose Frobenius norm exceeds this; 0 = off.
-    exploration_std : Schedule
-        Std of Gaussian noise added to the actor's output (then clipped to (−1, 1)); the
-        ``initial`` of the default schedule is 0 (none, paper).
-    q_limit, weight_limit : float
-        |Q| or any |w| beyond these (or non-finite) is divergence.
-    replay_size : int
-        Transitions kept for experience replay; 0 = learn from the present transition only (paper).
-    batch_size : int
-        Transitions per minibatch (replay).
-    updates_per_step : int
-        Minibatch updates per control step (replay).
-    learning_starts : int
-        Stored transitions before the first update (replay).
-    n_step : int
-        Steps summed in each return G = Σ_{i<n} α^i γ(t+i) (replay; 1 = TD(0)).
-    target_tau : float
-        Polyak rate of the target networks, w' ← (1 − τ)w' + τw after each update (replay);
-        0 = no target networks.
-    utility_scale : float
-        The utility is divided by this before learning (normalisation: Q of order 1/(1 − α)).
-    optimizer : {"sgd", "adam"}
-        Gradient descent (paper) or Adam (β = 0.9, 0.999) with the learning rates as step sizes;
-        Adam needs replay.
-    twin_critic : bool
-        Two critics; the target takes the larger (more pessimistic) cost of the two (Fujimoto et al.
-        2018, clipped double Q, for a cost instead of a reward). Replay only.
-    policy_delay : int
-        Update the actor (and its target) every this many critic updates (TD3). Replay only.
-    target_noise : float
-        Std of the Gaussian noise, clipped to ±2.5 std, added to the target actor's action (target
-        policy smoothing, TD3); 0 = off. Replay only.
-    """
-
-    critic_hidden: tuple[int, ...] = (6,)
-    actor_hidden: tuple[int, ...] = (6,)
-    init_range: float = 0.3
-    critic_bias: bool = True
-    actor_bias: bool = False
-    alpha: float = 0.95
-    critic_lr: Schedule = field(default_factory=lambda: Schedule(0.05, 0.005, 100.0))
-    actor_lr: Schedule = field(default_factory=lambda: Schedule(0.001, 0.0001, 100.0))
-    critic_update: str = "td"
-    actor_objective: str = "q"
-    critic_cycles: int = 1
-    actor_cycles: int = 1
-    critic_threshold: float = 0.0
-    actor_threshold: float = 0.0
-    grad_clip: float = 0.0
-    weight_max_norm: float = 0.0
-    exploration_std: Schedule = field(default_factory=lambda: Schedule(0.0, 0.0))
-    q_limit: float = 1e6
-    weight_limit: float = 1e6
-    replay_size: int = 0
-    batch_size: int = 64
-    updates_per_step: int = 1
-    learning_starts: int = 256
-    n_step: int = 1
-    target_tau: float = 0.0
-    utility_scale: float = 1.0
-    optimizer: str = "sgd"
-    twin_critic: bool = False
-    policy_delay: int = 1
-    target_noise: float = 0.0
-
-    def __post_init__(self) -> None:
-        p = "adhdp."
-        for name in ("critic_hidden", "actor_hidden"):
-            v = getattr(self, name)
-            if (
-                not isinstance(v, tuple)
-                or not v
-                or len(v) > MAX_HIDDEN_LAYERS
-                or any(isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= MAX_HIDDEN_UNITS for h in v)
-            ):
-                raise ConfigError(
-                    p + name,
-                    v,
-                    f"must be a list of 1 to {MAX_HIDDEN_LAYERS} layer sizes, "
-                    f"each an integer in [1, {MAX_HIDDEN_UNITS}]",
-                )
-        check_finite_positive(p + "init_range", self.init_range)
-        check_in_range(p + "alpha", self.alpha, 0.0, 1.0, lo_open=True)
-        if self.critic_update not in CRITIC_FORMS:
-            raise ConfigError(p + "critic_update", self.critic_update, f"must be one of {list(CRITIC_FORMS)}")
-        if self.actor_objective not in ACTOR_OBJECTIVES:
-            raise ConfigError(p + "actor_objective", self.actor_objective, f"must be one of {list(ACTOR_OBJECTIVES)}")
-        check_int(p + "critic_cycles", self.critic_cycles, 1)
-        check_int(p + "actor_cycles", self.actor_cycles, 1)
-        for name in ("critic_threshold", "actor_threshold", "grad_clip", "weight_max_norm"):
-            check_nonnegative(p + name, getattr(self, name))
-        check_finite_positive(p + "q_limit", self.q_limit)
-        check_finite_positive(p + "weight_limit", self.weight_limit)
-        for name in ("critic_bias", "actor_bias"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(p + name, getattr(self, name), "must be true or false")
-        check_int(p + "replay_size", self.replay_size, 0, MAX_REPLAY)
-        check_int(p + "batch_size", self.batch_size, 1, 4096)
-        check_int(p + "updates_per_step", self.updates_per_step, 1, 64)
-        check_int(p + "learning_starts", self.learning_starts, 0, MAX_REPLAY)
-        check_int(p + "n_step", self.n_step, 1, 1000)
-        check_in_range(p + "target_tau", self.target_tau, 0.0, 1.0)
-        check_finite_positive(p + "utility_scale", self.utility_scale)
-        if self.optimizer not in OPTIMIZERS:
-            raise ConfigError(p + "optimizer", self.optimizer, f"must be one of {list(OPTIMIZERS)}")
-        if not isinstance(self.twin_critic, bool):
-            raise ConfigError(p + "twin_critic", self.twin_critic, "must be true or false")
-        check_int(p + "policy_delay", self.policy_delay, 1, 100)
-        check_in_range(p + "target_noise", self.target_noise, 0.0, 1.0)
-        if self.replay_size == 0:
-            for name, off in (
-                ("n_step", 1),
-                ("target_tau", 0.0),
-                ("optimizer", "sgd"),
-                ("twin_critic", False),
-                ("policy_delay", 1),
-                ("target_noise", 0.0),
-            ):
-                if getattr(self, name) != off:
-                    raise ConfigError(p + name, getattr(self, name), "needs experience replay (replay_size > 0)")
-        elif self.critic_update != "td":
-            raise ConfigError(p + "critic_update", self.critic_update, "replay needs the forward form 'td'")
-
-    @property
-    def replay(self) -> bool:
-        """True if the agent learns from a replay buffer."""
-        return self.replay_size > 0
-
-    def to_dict(self) -> dict[str, Any]:
-        """TOML/JSON-ready mapping."""
-        return config_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, data: Any, where: str = "adhdp") -> ADHDPConfig:
-        """Build from a mapping (unknown keys rejected)."""
-        if isinstance(data, dict):
-            data = dict(data)
-            # files written before the period moved to the agent's constructor (saved format 2)
-            # carry the copy of the control period that the heading controller always overwrote
-            data.pop("period", None)
-            for k in ("critic_lr", "actor_lr", "exploration_std"):
-                if k in data and isinstance(data[k], dict):
-                    data[k] = config_from_mapping(Schedule, data[k], f"{where}.{k}")
-        return config_from_mapping(cls, data, where)
-
-
-# ---------------------------------------------------------------------------------------------
-# pure per-step math
-# ---------------------------------------------------------------------------------------------
-
-
-def critic_value(pc: Params, x: np.ndarray, u: np.ndarray) -> tuple[float, list[np.ndarray]]:
-    """Q(x, u) (eqs 3–6) and the forward cache."""
-    q, acts = mlp_forward(pc, np.concatenate([x, u]), "linear")
-    return float(q[0]), acts
-
-
-class UpdateOptions(NamedTuple):
-    """How one network update runs (Si & Wang 2001 cycles, plus our stabilisers).
-
-    Attributes
-    ----------
-    cycles : int
-        Internal training cycles (N_c or N_a); 1 = one gradient step.
-    threshold : float
-        Stop the cycles when |e_c| < threshold (critic) or E_a < threshold (actor).
-    clip : float
-        Clip each gradient to this global norm; 0 = off.
-    max_norm : float
-        Rescale any weight array whose norm exceeds this after the step; 0 = off.
-    """
-
-    cycles: int = 1
-    threshold: float = 0.0
-    clip: float = 0.0
-    max_norm: float = 0.0
-
-
-def _clip(grads: Params, clip: float) -> Params:
-    if clip <= 0.0:
-        return grads
-    norm = math.sqrt(sum(float(np.sum(g * g)) for g in grads.values()))
-    if norm > clip:
-        s = clip / norm
-        return {k: g * s for k, g in grads.items()}
-    return grads
-
-
-def _apply(p: Params, grads: Params, lr: float, max_norm: float) -> Params:
-    out = {k: p[k] - lr * grads[k] for k in p}
-    if max_norm > 0.0:
-        for k, w in out.items():
-            n = float(np.linalg.norm(w))
-            if n > max_norm:
-                out[k] = w * (max_norm / n)
-    return out
-
-
-def _critic_regress(
-    pc: Params, x: np.ndarray, u: np.ndarray, scale: float, target: float, lr: float, opts: UpdateOptions
-) -> tuple[Params, float]:
-    """Gradient descent on ½e_c², e_c = scale·Q(x, u) − target (fixed); both critic forms are this."""
-    e_c = 0.0
-    for _ in range(opts.cycles):
-        q, acts = critic_value(pc, x, u)
-        e_c = scale * q - target
-        if abs(e_c) < opts.threshold:
-            break
-        grads, _ = mlp_backward(pc, acts, np.array([e_c * scale]), "linear")
-        pc = _apply(pc, _clip(grads, opts.clip), lr, opts.max_norm)
-    return pc, e_c
-
-
-def critic_td_step(
-    pc: Params, x_prev: np.ndarray, u_prev: np.ndarray, target: float, lr: float, opts: UpdateOptions
-) -> tuple[Params, float]:
-    """Forward-TD critic update toward a fixed ``target`` = γ(t) + αQ(t). Returns (params, e_c)."""
-    return _critic_regress(pc, x_prev, u_prev, 1.0, target, lr, opts)
-
-
-def critic_paper_step(
-    pc: Params,
-    x: np.ndarray,
-    u: np.ndarray,
-    q_prev: float,
-    utility: float,
-    alpha: float,
-    lr: float,
-    opts: UpdateOptions,
-) -> tuple[Params, float]:
-    """Eqs (7)–(8) as printed: e_c = αQ(t) − [Q(t−1) − γ(t)], Δw = −l_c e_c α ∂Q(t)/∂w."""
-    return _critic_regress(pc, x, u, alpha, q_prev - utility, lr, opts)
-
-
-def actor_step(
-    pa: Params, pc: Params, x: np.ndarray, objective: str, lr: float, opts: UpdateOptions
-) -> tuple[Params, float]:
-    """Actor update through the critic (eqs 14–15 or argmin Q). Returns (params, E_a)."""
-    n_u = 0
-    e_a = 0.0
-    for _ in range(opts.cycles):
-        u, a_acts = mlp_forward(pa, x, "bipolar")
-        n_u = u.size
-        q, c_acts = critic_value(pc, x, u)
-        _, dq_dinput = mlp_backward(pc, c_acts, np.array([1.0]), "linear")
-        dq_du = dq_dinput[-n_u:]
-        if objective == "half-q-squared":
-            e_a = 0.5 * q * q
-            dl_du = q * dq_du
-        else:
-            e_a = q
-            dl_du = dq_du
-        if e_a < opts.threshold:
-            break
-        grads, _ = mlp_backward(pa, a_acts, dl_du, "bipolar")
-        pa = _apply(pa, _clip(grads, opts.clip), lr, opts.max_norm)
-    return pa, e_a
-
-
-def critic_batch_grads(pc: Params, xs: np.ndarray, us: np.ndarray, targets: np.ndarray) -> tuple[Params, float]:
-    """Gradient of the mean ½(Q(x, u) − y)² over a minibatch (targets y held fixed), and that loss."""
-    q, acts = mlp_forward(pc, np.concatenate([xs, us], axis=1), "linear")
-    e = q[:, 0] - targets
-    grads, _ = mlp_backward(pc, acts, (e / e.size)[:, None], "linear")
-    return grads, 0.5 * float(np.mean(e * e))
-
-
-def actor_batch_grads(pa: Params, pc: Params, xs: np.ndarray, objective: str) -> tuple[Params, float]:
-    """Gradient of the actor objective (mean Q, or mean ½Q²) over states ``xs`` through ∂Q/∂u (eq 15)."""
-    u, a_acts = mlp_forward(pa, xs, "bipolar")
-    q, c_acts = mlp_forward(pc, np.concatenate([xs, u], axis=1), "linear")
-    n = xs.shape[0]
-    _, dq_dinput = mlp_backward(pc, c_acts, np.full((n, 1), 1.0 / n), "linear")
-    dq_du = dq_dinput[:, -u.shape[1] :]
-    if objective == "half-q-squared":
-        return mlp_backward(pa, a_acts, q * dq_du, "bipolar")[0], 0.5 * float(np.mean(q * q))
-    return mlp_backward(pa, a_acts, dq_du, "bipolar")[0], float(np.mean(q))
-
-
-ADAM_BETAS = (0.9, 0.999)
-ADAM_EPS = 1e-8
-
-
-def adam_step(
-    p: Params, grads: Params, m: Params, v: Params, t: int, lr: float, max_norm: float = 0.0
-) -> tuple[Params, Params, Params]:
-    """One Adam step (Kingma & Ba 2015) of step size ``lr`` at step count ``t`` ≥ 1; returns (p, m, v)."""
-    b1, b2 = ADAM_BETAS
-    m = {k: b1 * m[k] + (1 - b1) * grads[k] for k in p}
-    v = {k: b2 * v[k] + (1 - b2) * grads[k] * grads[k] for k in p}
-    c1, c2 = 1 - b1**t, 1 - b2**t
-    step = {k: (m[k] / c1) / (np.sqrt(v[k] / c2) + ADAM_EPS) for k in p}
-    return _apply(p, step, lr, max_norm), m, v
-
-
-def polyak(target: Params, live: Params, tau: float) -> Params:
-    """W' ← (1 − τ)w' + τw for every array."""
-    return {k: (1.0 - tau) * target[k] + tau * live[k] for k in target}
-
-
-def n_step_return(utilities: list[float], alpha: float) -> float:
-    """Σ_i α^i γ_i of the given utilities (oldest first)."""
-    g = 0.0
-    for u in reversed(utilities):
-        g = u + alpha * g
-    return g
-
-
-class ReplayBuffer:
-    """Ring buffer of (x, u, G, x', discount) transitions; discount = α^k (0 at a failure)."""
-
-    def __init__(self, capacity: int, n_state: int, n_action: int) -> None:
-        self.capacity = capacity
-        self.x = np.zeros((capacity, n_state))
-        self.u = np.zeros((capacity, n_action))
-        self.g = np.zeros(capacity)
-        self.x1 = np.zeros((capacity, n_state))
-        self.disc = np.zeros(capacity)
-        self.count = 0  # transitions ever stored
-        self.size = 0
-
-    def push(self, x: np.ndarray, u: np.ndarray, g: float, x1: np.ndarray, disc: float) -> None:
-        """Store one transition (the oldest is overwritten when full)."""
-        i = self.count % self.capacity
-        self.x[i], self.u[i], self.g[i], self.x1[i], self.disc[i] = x, u, g, x1, disc
-        self.count += 1
-        self.size = min(self.size + 1, self.capacity)
-
-    def sample(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, ...]:
-        """``n`` transitions drawn uniformly with replacement."""
-        idx = rng.integers(0, self.size, n)
-        return self.x[idx], self.u[idx], self.g[idx], self.x1[idx], self.disc[idx]
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The stored rows, oldest first, as arrays (for saving)."""
-        if self.size < self.capacity:
-            order = np.arange(self.size)
-        else:
-            order = (np.arange(self.capacity) + self.count) % self.capacity
-        return {
-            "x": self.x[order].copy(),
-            "u": self.u[order].copy(),
-            "g": self.g[order].copy(),
-            "x1": self.x1[order].copy(),
-            "disc": self.disc[order].copy(),
-            "count": np.array(float(self.count)),
-        }
-
-    def load(self, d: dict[str, np.ndarray]) -> None:
-        """Restore from :meth:`arrays` (the buffer keeps its capacity)."""
-        n = d["g"].shape[0]
-        if n > self.capacity:
-            raise ConfigError("state.replay", n, f"holds more transitions than replay_size {self.capacity}")
-        for name, shape in (("x", self.x.shape[1:]), ("u", self.u.shape[1:]), ("x1", self.x1.shape[1:])):
-            if d[name].shape != (n, *shape):
-                raise ConfigError(f"state.replay.{name}", d[name].shape, f"must have shape {(n, *shape)}")
-        if d["disc"].shape != (n,):
-            raise ConfigError("state.replay.disc", d["disc"].shape, f"must have shape {(n,)}")
-        count = float(d["count"])
-        if count < n or count != int(count):
-            raise ConfigError("state.replay.count", count, f"must be an integer ≥ {n}")
-        self.count = int(count)
-        self.size = n
-        # stored oldest first: put row j where push would have put it
-        start = (self.count - n) % self.capacity
-        idx = (start + np.arange(n)) % self.capacity
-        self.x[idx], self.u[idx], self.g[idx], self.x1[idx], self.disc[idx] = d["x"], d["u"], d["g"], d["x1"], d["disc"]
-
-
-def _finite_and_bounded(p: Params, limit: float) -> bool:
-    return all(np.all(np.isfinite(w)) and float(np.max(np.abs(w))) <= limit for w in p.values())
-
-
-# ---------------------------------------------------------------------------------------------
-# the agent
-# ---------------------------------------------------------------------------------------------
 
 
 class ADHDPAgent:

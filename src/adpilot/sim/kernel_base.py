@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numba
 
-from ..control.adhdp import schedule_at
+from ..control.adhdp_config import schedule_at
 from ..control.base import utility_eq28, wrap_angle
 from ..control.heading_filter import (
     biquad_step,
@@ -52,7 +52,7 @@ def _drop_stale_cache() -> None:
     here = Path(__file__).resolve()
     kernels = ("compiled", "kernel_base", "kernel_learners", "kernel_nets", "kernel_plant")
     deps = (
-        "adpilot.control.adhdp",
+        "adpilot.control.adhdp_config",
         "adpilot.control.base",
         "adpilot.control.heading_filter",
         "adpilot.control.parallel",
