@@ -17,7 +17,8 @@ Rows (targets from issue 8, reported, not asserted):
    fresh process on the reference engine;
 6. peak memory (max RSS) of the 1000-seed batch against a process that only imports adpilot;
 7. sweep throughput with 2 Dask workers against 1 (target ≥ 1.8×);
-8. (issue 9) one MPC QP solve with the project's interior-point solver against OSQP and Clarabel on
+8. (issue 9) one MPC QP solve with the project's interior-point solver against its NumPy-form
+   iteration (the solver before its allocation-free loops; target ≥ 2×), OSQP and Clarabel on
    the same QPs (captured from a 10° turn; each solver given the problem as it needs it), and
    ``adpilot benchmark --quick`` end to end (target ≤ 60 s; the full benchmark's ≤ 10 min is measured
    by ``make benchmark``, see the README);
@@ -357,6 +358,15 @@ def bench_mpc() -> None:
             orig(*a, **k)
 
     t_ours = best_of(ours) / len(probs)
+
+    def numpy_form():  # the solver before the allocation-free loops: the NumPy iteration, compiled
+        for a, k in probs:
+            orig(*a, **{**k, "method": "numpy"})
+
+    if qpmod.COMPILED:
+        t_np = best_of(numpy_form) / len(probs)
+        row("one MPC QP solve (33 moves), interior point", t_ours, t_np, "the NumPy-form iteration", "≥ 2×",
+            t_np / t_ours >= 2.0)  # fmt: skip
     from scipy import sparse
 
     def stacked(a):

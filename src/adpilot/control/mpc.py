@@ -382,6 +382,10 @@ class _QP:
         self.P, self.Q2, self.scale, self.Sz = P, 2.0 * scale * Q, scale, Sz
         # ψ̃_j − σ ≤ c_up and −ψ̃_j − σ ≤ c_lo at every block end
         self.G = np.vstack([np.hstack([Suy, -np.ones((nb, 1))]), np.hstack([-Suy, -np.ones((nb, 1))])])
+        from .qp import qp_workspace
+
+        # the solver's work arrays, made once per model: a solve then allocates only its result
+        self.workspace = qp_workspace(self.nv, 2 * nb, nb)
 
     def update_model(self, F: np.ndarray, G: np.ndarray) -> None:
         """New prediction model."""
@@ -420,7 +424,9 @@ class _QP:
         # the solution does not change if the cost is scaled: scale it so that |q| = 1, which keeps the
         # solver's tolerances relative to the present error (near the set-point the cost is ~1e-4)
         kappa = 1.0 / max(float(np.max(np.abs(q[:nb]))), 1e-12)
-        x, status, _ = solve_qp(self.P * kappa, q * kappa, G, h, lb, ub, -rate, rate, tol=1e-12)
+        x, status, _ = solve_qp(
+            self.P * kappa, q * kappa, G, h, lb, ub, -rate, rate, tol=1e-12, workspace=self.workspace
+        )
         if status == "numerical-failure" or not np.all(np.isfinite(x)):
             return math.nan, status if status != "solved" else "non-finite solution"
         return float(np.clip(x[0] / self.blocks[0], -self.du, self.du)), status
@@ -512,7 +518,8 @@ class MPCController(Controller):
         if self._nomoto:
             self.estimator.begin_episode()
         self.failure = None
-        #: solver statuses of this episode's QPs (``max-iterations`` still applies the last iterate)
+        #: solver statuses of this episode's QPs (``max-iterations`` and ``inaccurate`` still apply the
+        #: last iterate)
         self.qp_status_counts: dict[str, int] = {}
         self._delta = 0.0  # rudder angle now (measured at each learn, else the last command)
         self._turn = 0.0  # the present leg's direction (+1 toward positive heading) for a sided model
