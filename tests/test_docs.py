@@ -74,8 +74,15 @@ def test_the_readme_one_run_commands_run(tmp_path, monkeypatch):
     # "no controller can reach 90° before 50.7 s": the bound just computed
     import json
 
-    first = json.loads((tmp_path / "bound" / "summary.json").read_text())["times_s"]["first-reach"]
-    assert f"no controller can reach 90° before {first:.1f} s" in README
+    times = json.loads((tmp_path / "bound" / "summary.json").read_text())["times_s"]
+    assert f"no controller can reach 90° before {times['first-reach']:.1f} s" in README
+    # "a PID tuned by `adpilot tune` settles within 2 % of the time-optimal bound": the shipped pid-tuned
+    from adpilot.metrics import leg_metrics
+    from adpilot.sim import RunSpec, run
+
+    settle = leg_metrics(run(RunSpec.create("pid-tuned", scenario="turn-90-long", rudder="fast")))[0]["settling_time_s"]
+    assert "settles within 2 % of the time-optimal bound" in README
+    assert 1.0 <= settle / times["settle-in-band"] <= 1.02
 
 
 def test_the_readme_reproduction_numbers_are_the_codes():
@@ -98,6 +105,15 @@ def test_the_readme_reproduction_numbers_are_the_codes():
     seeds = inspect.signature(reproduce).parameters["seeds"].default
     assert f"over {seeds} seeds" in README
     assert f"On a fleet of {len(BENCH_FLEET)} hulls" in README
+    from adpilot.plant.actuator import rudder_preset
+    from adpilot.plant.ship.fleet import FLEET
+
+    lengths = [p.length_m for p in FLEET.values()]
+    assert f"linear hulls from {min(lengths):g} m to\n{max(lengths):g} m" in README
+    assert f"({min(lengths):g} m to {max(lengths):g} m, two nonlinear)" in README
+    fast = rudder_preset("fast")
+    angle, rate = math.degrees(fast.max_angle_rad), math.degrees(fast.max_rate_radps)
+    assert f"a real one (±{angle:.0f}°, {rate:.0f} °/s)" in README
 
 
 def _table_rows(text: str, header_start: str) -> list[list[str]]:

@@ -2,7 +2,9 @@
 
 - :class:`RunSpec` (:mod:`.spec`): one frozen, validated description of a run.
 - :func:`simulate` (:mod:`.reference`): the readable reference loop over controller objects (the oracle).
-- :mod:`.compiled`: the same loop compiled with numba over packed arrays (the default engine).
+- :mod:`.compiled`: the same loop compiled with numba over packed arrays (the default engine), with
+  :mod:`.kernel_base`, :mod:`.kernel_nets`, :mod:`.kernel_learners`, :mod:`.kernel_plant` and
+  :mod:`.kernel_pack`.
 - :func:`run` / :func:`run_batch` (:mod:`.engine`): run specs on either engine, many at once.
 - :class:`~.plant.Plant` (:mod:`.plant`): the plant interface, and the pieces both engines share.
 """
