@@ -11,6 +11,9 @@ import numpy as np
 
 from .common import row
 
+#: the training row has no baseline run: its "baseline" column is the target, and says so
+TARGET_NOT_MEASURED = "the 15 min target, not a measurement"
+
 
 def bench_training(fast: bool) -> None:
     """(issue 19) Training throughput: the batched trainer against the reference-engine trainer and SB3 SAC."""
@@ -59,8 +62,8 @@ def bench_training(fast: bool) -> None:
         wall = time.perf_counter() - t0
     if fast:
         full = wall / gens * SearchConfig().generations
-        row(f"  the shipped policy's whole training, extrapolated from {gens} generations", full, 900.0, "15 min",
-            "≤ 15 min", full <= 900)  # fmt: skip
+        row(f"  the shipped policy's whole training, extrapolated from {gens} generations", full, 900.0,
+            TARGET_NOT_MEASURED, "≤ 15 min", full <= 900)  # fmt: skip
     else:
-        row("  the shipped policy's whole training (`adpilot train-policy`, defaults)", wall, 900.0, "15 min",
-            "≤ 15 min", wall <= 900)  # fmt: skip
+        row("  the shipped policy's whole training (`adpilot train-policy`, defaults)", wall, 900.0,
+            TARGET_NOT_MEASURED, "≤ 15 min", wall <= 900)  # fmt: skip
