@@ -74,8 +74,9 @@ test: $(VENV)/.dev
 	else echo "npm not found: the Signal K tests will be skipped (pynmea2 still checks every sentence)"; fi
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --durations=30
 
-# the edit loop: the unit tests without the slow-marked statistics, the engine-equivalence grids, the
-# experiments' end-to-end runs and the wire's real processes (all of which `make test` and CI run)
+# the edit loop (~35 s of pytest on 2 cores): the unit tests without the tests marked slow (over a
+# second of CPU each), the engine-equivalence grids, the experiments' end-to-end runs and the wire's
+# real processes, all of which `make test` and CI run
 FAST_IGNORE = --ignore=tests/wire --ignore=tests/experiments --ignore=tests/sim/test_engines.py \
   --ignore=tests/sim/test_nonlinear_engines.py --ignore=tests/report/test_reproduce.py --ignore=tests/test_robustness.py \
   --ignore=tests/test_hardening.py --ignore=tests/envs

@@ -61,6 +61,7 @@ def test_every_readme_command_is_a_real_command():
         build_parser().parse_args(words[1:])  # argparse exits (a SystemExit) on an unknown flag
 
 
+@pytest.mark.slow
 def test_the_readme_one_run_commands_run(tmp_path, monkeypatch):
     """The section "One run": the simulation in ss5, the limit and the bound, for real."""
     from adpilot.cli import main

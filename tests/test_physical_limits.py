@@ -26,6 +26,7 @@ def first_reach(r, target_deg=90.0):
     return r.t[idx[0]] if idx.size else math.inf
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spec", [*sorted(CONTROLLER_PRESETS), "hard-over"])
 def test_no_controller_reaches_90_before_48s(spec):
     fast = rudder_preset("fast")

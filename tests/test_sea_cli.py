@@ -60,6 +60,7 @@ def test_bad_sea_tables_in_a_run_file_are_one_line_errors(tmp_path, capsys, tabl
     assert code == 2 and err.startswith("adpilot: error:") and err.count("\n") == 1 and field in err
 
 
+@pytest.mark.slow
 def test_a_course_keeping_run_in_a_sea_writes_its_wave_yaw_and_metrics(tmp_path, capsys):
     out = tmp_path / "o"
     args = ["simulate", "--controller", "pid-tuned", "--scenario", "course-keeping", "--rudder", "fast"]
@@ -102,6 +103,7 @@ def test_benchmark_seas_option_is_checked(tmp_path, capsys):
     assert code == 2 and "--seas" in err and err.count("\n") == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_a_hull_outside_the_sea_models_range_is_warned_and_counted(engine):
     """usv-6 in ss5: waves half its length high, met at 1.8× its steering band: a recorded warning, both engines."""

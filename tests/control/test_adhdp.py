@@ -161,6 +161,7 @@ def test_warm_start_fits_the_pd_law_with_the_right_sign():
     assert c.act(Observation(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)) == 0.0  # odd actor
 
 
+@pytest.mark.slow
 def test_determinism():
     for spec in ("adhdp", "parallel", "adhdp-paper"):
         a = simulate(make_controller(spec), SCENARIOS["turn-90"], seed=5)

@@ -267,6 +267,7 @@ def _train(tmp_path, name, episodes, seed=0, resume=False):
     )
 
 
+@pytest.mark.slow
 def test_training_is_deterministic_for_a_seed_and_resumes_exactly(tmp_path):
     a, ha = _train(tmp_path, "a.npz", 4)
     b, hb = _train(tmp_path, "b.npz", 4)

@@ -73,6 +73,7 @@ def _fleet_models():
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("name", "ctrl"), _fleet_models(), ids=lambda v: v if isinstance(v, str) else "")
 def test_the_loop_with_the_observer_is_stable_with_margins_on_every_hull(name, ctrl):
     """The keeping law behind the honest observer, on the controller's own model: every schedule point.
@@ -98,6 +99,7 @@ def test_the_loop_with_the_observer_is_stable_with_margins_on_every_hull(name, c
 FLAT = {"disturbance.hs_m": 0.01, "disturbance.wind_speed_mps": 0.0, "disturbance.current_speed_mps": 0.0}
 
 
+@pytest.mark.slow
 def test_a_small_change_in_flat_water_through_the_observer_overshoots_under_five_percent():
     sc = {"name": "small", "duration_s": 300.0, "setpoint": [{"t_s": 0.0, "heading_deg": 0.5}]}
 
@@ -113,6 +115,7 @@ def test_a_small_change_in_flat_water_through_the_observer_overshoots_under_five
     assert leg_metrics(run(spec("pid-nomoto", **{"controller.keeping.mode": "off"})))[0]["overshoot_pct"] > 50.0
 
 
+@pytest.mark.slow
 def test_without_a_wave_filter_the_run_is_the_inner_controllers_bit_for_bit():
     """``engage = "filtered"``: calm water and the paper's white noise are the inner controller's runs."""
     for c in ("pid-nomoto", "learned"):
@@ -123,6 +126,7 @@ def test_without_a_wave_filter_the_run_is_the_inner_controllers_bit_for_bit():
             assert np.array_equal(on.heading, off.heading) and np.array_equal(on.rudder, off.rudder), (c, man)
 
 
+@pytest.mark.slow
 def test_behind_the_observer_a_course_change_in_flat_water_settles_as_the_inner_law():
     """A 90° change in flat water behind the observer: the handover does not spoil the inner law's settling."""
     for c in ("pid-nomoto", "learned"):
@@ -136,6 +140,7 @@ def test_behind_the_observer_a_course_change_in_flat_water_settles_as_the_inner_
         assert legs[0]["overshoot_pct"] <= legs[1]["overshoot_pct"] + 0.5, c
 
 
+@pytest.mark.slow
 def test_course_keeping_in_ss5_has_no_limit_cycle_and_a_quiet_rudder():
     cell = BenchCell("paper", "keep@ss5", replace(bench_ship("paper"), disturbance="ss5"))
     for seed in range(3):

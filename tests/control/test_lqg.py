@@ -29,6 +29,7 @@ def test_the_gust_fit_keeps_davenports_variance_and_shape(wind):
     assert a < 2 * math.pi * wind / 1200 < b  # the fit's band brackets Davenport's peak (x = 1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("ship", "sea"), [("paper", "ss3"), ("paper", "ss5"), ("kvlcc2-mmg", "ss4")])
 def test_the_gains_are_python_controls_and_j_star_is_the_same_two_ways(ship, sea):
     control = pytest.importorskip("control")
@@ -57,6 +58,7 @@ def test_the_limit_moves_as_it_must():
     assert hv[0] < hv[1] < hv[2] and rv[0] > rv[1] > rv[2]  # the frontier: heading against rudder
 
 
+@pytest.mark.slow
 def test_the_lqg_controller_recovers_its_prediction_in_the_projects_own_sea():
     # 20 seeds × 10 minutes on the paper hull in ss5, unlimited rudder: the mean J (after the first
     # minute) within 10 % of the prediction for such a run (the closed loop's mean and covariance

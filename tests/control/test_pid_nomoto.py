@@ -62,6 +62,7 @@ def test_gains_are_rescheduled_at_every_leg_in_both_engines(engine):
     assert not res.events
 
 
+@pytest.mark.slow
 def test_no_lost_heading_on_any_hull_of_the_fleet():
     from adpilot.experiments.benchmark import BenchCell
 

@@ -94,6 +94,7 @@ def sac_zip(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_sb3_model_acts_as_its_own_predict(sac_zip):
     from stable_baselines3 import SAC
 
@@ -127,6 +128,7 @@ def test_a_damaged_sb3_file_is_a_clear_error(tmp_path):
         RunSpec.create(f"sb3:{bad}", rudder="fast")
 
 
+@pytest.mark.slow
 def test_a_callable_policy_runs_through_reproduce(tmp_path):
     import csv
 

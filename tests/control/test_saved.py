@@ -17,6 +17,7 @@ from adpilot.simulate import simulate
     "spec,rudder",
     [("adhdp", "unlimited"), ("parallel", "fast"), ("rbf", "fast"), ("pid-fast", "fast"), ("adhdp-paper", "unlimited")],
 )
+@pytest.mark.slow
 def test_round_trip_identical_actions(tmp_path, spec, rudder):
     R = rudder_preset(rudder)
     c = make_controller(spec, rudder=R)

@@ -23,6 +23,7 @@ def heading_spread(dt, n_runs=200):
     return float(np.var(end))
 
 
+@pytest.mark.slow
 def test_intensity_is_per_sqrt_second_independent_of_dt():
     v1 = heading_spread(0.1)
     v2 = heading_spread(0.025)

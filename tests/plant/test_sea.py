@@ -77,6 +77,7 @@ def _sp(omega=1.0, sigma=0.05, lam=0.1, wavelength=1e9, length=100.0, wave_to=0.
     return sp
 
 
+@pytest.mark.slow
 def test_the_filters_output_variance_matches_its_design():
     sp = _sp()  # beam waves (β = 90°), at rest: ω_e = ω, no attenuation
     rng = np.random.default_rng(1)
@@ -123,6 +124,7 @@ def test_encounter_frequency_known_cases():
     assert rate == pytest.approx(-k * we * we * x1, abs=1e-15)
 
 
+@pytest.mark.slow
 def test_davenport_integral_and_the_gust_series_variance():
     V = 12.0
     low, _ = integrate.quad(lambda f: float(davenport(f, V)), 0.0, 1.0, limit=400, points=[0.001, 0.01, 0.1])

@@ -93,6 +93,7 @@ def _ratios(p):
     return np.array([p.beam_m / p.length_m, p.draught_m / p.beam_m, p.block_coefficient, p.xg_m / p.length_m])
 
 
+@pytest.mark.slow
 def test_no_training_or_validation_episode_is_a_held_out_hull():
     """Every hull the shipped policy's training drew (each generation's batch and the validation
     episodes, re-drawn from its seeds) differs from every held-out hull: in length by > 5 % or in a

@@ -231,6 +231,7 @@ def test_a_hard_over_oscillation_is_a_limit_cycle_and_a_course_change_is_not():
     assert limit_cycle_event(d3, ref3, dt, lim) is None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_the_pid_nomoto_limit_cycle_in_ss5_is_detected_in_both_engines(engine):
     # the limits issue's case: pid-nomoto behind the wave observer built from the true hull and sea

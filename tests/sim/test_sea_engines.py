@@ -55,6 +55,7 @@ def test_engines_agree_on_every_preset(preset, ship, integrator):
     _pin(_spec("pid-tuned", ship, preset, integrator=integrator))
 
 
+@pytest.mark.slow
 @needs_numba
 @pytest.mark.parametrize("hf", ["notch", "observer"])
 @pytest.mark.parametrize("controller", ["pid-tuned", "parallel", "mpc"])

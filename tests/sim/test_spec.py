@@ -64,6 +64,7 @@ def test_unknown_top_level_keys_and_missing_controller():
         RunSpec.from_dict({"scenario": "turn-90"})
 
 
+@pytest.mark.slow
 def test_simulate_config_reruns_a_run_bit_identically(tmp_path, capsys):
     a, b = tmp_path / "a", tmp_path / "b"
     assert (
@@ -99,6 +100,7 @@ def test_simulate_config_reruns_a_run_bit_identically(tmp_path, capsys):
     assert "cannot be combined with --config" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_saved_controllers_config_reloads_and_reproduces(tmp_path):
     from adpilot.control.saved import save_controller
 
@@ -118,6 +120,7 @@ def test_a_saved_controllers_config_reloads_and_reproduces(tmp_path):
     assert main(["simulate", "--config", str(a / "config.toml"), "--out", str(tmp_path / "c")]) == 2
 
 
+@pytest.mark.slow
 def test_without_numba_the_reference_engine_runs_with_a_one_line_notice(tmp_path):
     out = tmp_path / "o"
     p = subprocess.run(
@@ -160,6 +163,7 @@ def test_the_simulator_refuses_a_controller_built_for_another_rudder():
     assert math.isinf(ctrl.context.max_rudder_rad)
 
 
+@pytest.mark.slow
 def test_every_benchmark_cells_spec_survives_its_round_trip():
     """``from_dict(to_dict())`` gives the same spec and key for every cell kind (ship time, nonlinear, sea)."""
     from adpilot.experiments.benchmark import ADAPTIVE_FROM_LINEARISATION, default_cells, sea_cells

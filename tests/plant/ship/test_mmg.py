@@ -155,6 +155,7 @@ def _ref_turn(ref, rate, delta_max, t_end):
     }
 
 
+@pytest.mark.slow
 def test_turning_circle_agrees_with_the_independent_computation_to_1_percent():
     ref, _ = _ref()
     rud = RUDDER_PRESETS["solas"]
@@ -192,6 +193,7 @@ def _ref_zigzag(ref, rate, angle, execute):
     return peaks
 
 
+@pytest.mark.slow
 def test_zigzag_overshoots_agree_with_the_independent_computation_to_1_percent():
     ref, _ = _ref()
     rud = RudderLimits.from_deg(35.0, 2.32, name="solas")
@@ -204,6 +206,7 @@ def test_zigzag_overshoots_agree_with_the_independent_computation_to_1_percent()
     assert all(c["met"] for c in res.criteria)  # every IMO MSC.137(76) criterion
 
 
+@pytest.mark.slow
 def test_model_and_full_scale_are_froude_similar():
     full = run_trials(NonlinearShip(nonlinear_hull("kvlcc2-mmg")), RUDDER_PRESETS["solas"])
     lam = 7.0 / 320.0
