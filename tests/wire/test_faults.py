@@ -131,25 +131,34 @@ def test_watchdog_sends_midships_within_its_time_and_nothing_after_disengage(aut
     wait_for(lambda: any(o != 0.0 for _, o in src.orders(t_start)), 5, "orders")
     wait_for(lambda: any(o == 0.0 for _, o in src.orders(last_heading)), 5, "midships")
     t_mid = next(t for t, o in src.orders(last_heading) if o == 0.0)
-    # the watchdog acts after WATCHDOG_S and well within one more control period (plus scheduling slack)
-    assert WATCHDOG_S <= t_mid - last_heading <= WATCHDOG_S + 0.25
+    # never before WATCHDOG_S (a busy machine may delay the process, never hasten it); that it acts
+    # within one control period of its time is the in-process test's, on the autopilot's own clock
+    # (tests/wire/test_autopilot.py), which no scheduler can move
+    assert t_mid - last_heading >= WATCHDOG_S
     assert all(o == 0.0 for _, o in src.orders(t_mid))
     recs = [json.loads(x) for x in log.read_text().splitlines()]
     assert [r["why"] for r in recs].count("watchdog") == 1
-    # the heading returns: steering resumes
-    src.send(nmea.hdt("HE", R(40.0)))
+    # the heading returns: steering resumes (the clock is read before the heading goes out, so that
+    # the answer to it counts however the two processes are scheduled)
     t_back = time.monotonic()
     src.send(nmea.hdt("HE", R(40.0)))
+    src.send(nmea.hdt("HE", R(40.0)))
     wait_for(lambda: any(o != 0.0 for _, o in src.orders(t_back)), 5, f"orders again {src.orders(t_mid)[-5:]}")
-    # disengage (SIGUSR2): nothing more is sent, headings or not
+    # disengage (SIGUSR2): nothing more is sent, headings or not. The autopilot's log says when it
+    # took the signal; the orders it sent before are drained for a second before the wire is watched
     proc.send_signal(signal.SIGUSR2)
-    time.sleep(0.3)
+    wait_for(lambda: '"why": "disengage"' in log.read_text() or '"why":"disengage"' in log.read_text(), 10,
+             "the disengage in the log")  # fmt: skip
+    time.sleep(1.0)
     t_off = time.monotonic()
     for _ in range(20):
         src.send(nmea.hdt("HE", R(40.0)))
         time.sleep(0.05)
     time.sleep(WATCHDOG_S + 0.3)
     assert src.orders(t_off) == []
+    recs = [json.loads(x) for x in log.read_text().splitlines()]
+    off = max(i for i, r in enumerate(recs) if r["why"] == "disengage")
+    assert not [r for r in recs[off + 1 :] if r["why"] in ("order", "watchdog")]
     assert proc.poll() is None
     # engage again (SIGUSR1): orders resume
     proc.send_signal(signal.SIGUSR1)

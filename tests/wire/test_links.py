@@ -6,6 +6,7 @@ import os
 import select
 import socket
 import time
+import tty
 
 from adpilot.wire import nmea
 from adpilot.wire.bus import MAX_LINE, Bus, parse_endpoint
@@ -14,29 +15,28 @@ from adpilot.wire.loopback import start, wait_port
 R = math.radians
 
 
-def _read_until(fd: int, needle: bytes, timeout: float) -> bytes:
-    buf = b""
-    t_end = time.monotonic() + timeout
-    while needle not in buf and time.monotonic() < t_end:
-        r, _, _ = select.select([fd], [], [], 0.1)
-        if r:
-            buf += os.read(fd, 4096)
-    return buf
-
-
 def test_the_autopilot_on_a_serial_device(tmp_path):
+    """Headings in on a pty, a steering order out. By design rather than by timing: the heading is
+    written every 0.1 s until an order that steers arrives (the watchdog's midships orders, sent while
+    the process is still starting on a busy machine, are not the answer looked for)."""
     master, slave = os.openpty()
+    tty.setraw(slave)  # as the adapter's driver has it: no echo of what is written, no line editing
     path = os.ttyname(slave)
     proc = start(["autopilot", "--nmea", f"serial://{path}?baud=38400", "--engage", "--heading-deg", "0", "--quiet"])
     try:
-        time.sleep(1.0)
-        assert proc.poll() is None
-        for _ in range(3):
+        buf, steer = b"", None
+        t_end = time.monotonic() + 60.0
+        while steer is None and time.monotonic() < t_end:
+            assert proc.poll() is None
             os.write(master, (nmea.hdt("HE", R(20.0)) + "\r\n").encode())
-            time.sleep(0.1)
-        out = _read_until(master, b"ROR", 10)
-        line = next(ln for ln in out.split(b"\r\n") if b"ROR" in ln)
-        assert nmea.parse(line).order_rad < 0  # 20° to starboard of the course: rudder to port
+            r, _, _ = select.select([master], [], [], 0.1)
+            if r:
+                buf += os.read(master, 4096)
+            *done, buf = buf.split(b"\r\n")
+            orders = [nmea.parse(ln).order_rad for ln in done if b"ROR" in ln]
+            steer = next((o for o in orders if o != 0.0), None)
+        assert steer is not None, "no steering order within 60 s"
+        assert steer < 0  # 20° to starboard of the course: rudder to port
     finally:
         proc.terminate()
         proc.wait(30)
