@@ -21,7 +21,7 @@ from typing import Any
 
 from . import nmea
 
-__all__ = ["closed_loop", "plotter_step", "simulator_settling", "start", "wait_port"]
+__all__ = ["closed_loop", "keeping_loop", "plotter_step", "simulator_settling", "start", "stop", "wait_port"]
 
 
 def start(args: list[str], **kw: Any) -> subprocess.Popen:
@@ -35,6 +35,17 @@ def start(args: list[str], **kw: Any) -> subprocess.Popen:
         env=env,
         **kw,
     )
+
+
+def stop(*procs: subprocess.Popen | None) -> None:
+    """Terminate each process still running (killed if it has not ended within 30 s)."""
+    for p in procs:
+        if p is not None and p.poll() is None:
+            p.terminate()
+            try:
+                p.wait(30)
+            except subprocess.TimeoutExpired:
+                p.kill()
 
 
 def wait_port(proc: subprocess.Popen, timeout: float = 60.0) -> int:
@@ -184,13 +195,7 @@ def closed_loop(
         sil.wait(timeout=timeout_s)
         wall = time.monotonic() - t0
     finally:
-        for p in (ap, sil):
-            if p is not None and p.poll() is None:
-                p.terminate()
-                try:
-                    p.wait(30)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+        stop(ap, sil)
     meta = json.loads((out / "sil" / "metrics.json").read_text())
     legs = meta["legs"]
     if len(legs) < 2:
@@ -255,13 +260,7 @@ def keeping_loop(
         )  # fmt: skip
         sil.wait(timeout=timeout_s)
     finally:
-        for p in (ap, sil):
-            if p is not None and p.poll() is None:
-                p.terminate()
-                try:
-                    p.wait(30)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+        stop(ap, sil)
     meta = json.loads((out / "sil" / "metrics.json").read_text())
     leg = meta["legs"][0]
     # J* at the autopilot's control period (its course-keeping law's: 0.05 s in the paper ship's time)
