@@ -6,6 +6,7 @@ import pytest
 
 from adpilot.cli import main
 from adpilot.control import make_controller
+from adpilot.errors import ConfigError
 from adpilot.metrics import leg_metrics
 from adpilot.plant.actuator import rudder_preset
 from adpilot.sim.scenarios import SCENARIOS
@@ -224,3 +225,63 @@ def test_seed_offset_and_aggregate_choose_what_the_cost_is_over():
     assert res.start_cost == pytest.approx(max(costs))  # the start was scored on seeds 7, 8, 9
     with pytest.raises(ConfigError, match="aggregate"):
         tune_pid(sc, aggregate="best", quiet=True, **{k: v for k, v in kw.items() if k != "disturbance"})
+
+
+def _similar_hull(lam):
+    """The paper's hull scaled by λ (speed ∝ √λ), its rudder rate in its own time, and its factor s."""
+    from adpilot.plant.actuator import RudderLimits
+    from adpilot.plant.ship import PAPER_SHIP, ShipModel
+    from adpilot.plant.ship.particulars import scaled_paper_ship
+    from adpilot.plant.ship.timescale import time_scale_factor
+
+    small = ShipModel(scaled_paper_ship(PAPER_SHIP.length_m * lam, PAPER_SHIP.speed_mps * math.sqrt(lam)))
+    s = time_scale_factor(small)
+    return small, RudderLimits.from_deg(35.0, 7.0 / s, name="r"), s
+
+
+def test_a_candidate_in_ship_time_is_the_paper_ships_run_in_that_time():
+    """evaluate_pid(time_scale="ship") on a Froude-similar hull: the paper ship's legs, times × s."""
+    from adpilot.control.pid import PIDConfig
+    from adpilot.experiments.tune import evaluate_pid
+    from adpilot.plant.actuator import RudderLimits
+    from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+    from adpilot.plant.ship import ShipModel
+    from adpilot.sim.scenarios import Scenario
+
+    small, rud_s, s = _similar_hull(1 / 30)
+    sc = Scenario("t", ((0.0, math.radians(40.0)),), 150.0)
+    sc_s = Scenario("t", ((0.0, math.radians(40.0)),), 150.0 * s)
+    cfg = PIDConfig(kp=7.5, ki=0.0009, kd=110.0)
+    kw = dict(seeds=[0], control_period_s=0.05, dt=0.05, disturbance=DISTURBANCE_PRESETS["none"])
+    paper = evaluate_pid(cfg, sc, ship=ShipModel(), rudder=RudderLimits.from_deg(35.0, 7.0, name="r"), **kw)[0][0]
+    ship = evaluate_pid(cfg, sc_s, ship=small, rudder=rud_s, time_scale="ship", **kw)[0][0]
+    assert math.isfinite(paper["settling_time_s"]) and paper["overshoot_cmd_pct"] > 0.5
+    assert ship["settling_time_s"] == pytest.approx(paper["settling_time_s"] * s, rel=1e-9)
+    assert ship["overshoot_cmd_pct"] == pytest.approx(paper["overshoot_cmd_pct"], rel=1e-6)
+    # as given, the same gains on the small hull are another controller (the times are 1/s too long)
+    as_given = evaluate_pid(cfg, sc_s, ship=small, rudder=rud_s, **kw)[0][0]
+    assert as_given["overshoot_cmd_pct"] != pytest.approx(paper["overshoot_cmd_pct"], rel=1e-2)
+
+
+def test_tuning_in_ship_time_finds_the_paper_ships_gains():
+    """tune_pid(time_scale="ship") searches in the paper ship's time: on a similar hull it returns the
+    gains the paper ship's own search returns, at a cost (a settling time) s times as long."""
+    from adpilot.experiments.tune import tune_pid
+    from adpilot.plant.actuator import RudderLimits
+    from adpilot.plant.disturbance import DISTURBANCE_PRESETS
+    from adpilot.plant.ship import ShipModel
+    from adpilot.sim.scenarios import Scenario
+
+    small, rud_s, s = _similar_hull(1 / 30)
+    sc = Scenario("t", ((0.0, math.radians(40.0)),), 150.0)
+    sc_s = Scenario("t", ((0.0, math.radians(40.0)),), 150.0 * s)
+    kw = dict(n_seeds=1, maxiter=2, popsize=4, dt=0.05, control_period_s=0.05, quiet=True,
+              disturbance=DISTURBANCE_PRESETS["none"], kp_bounds=(0.3, 5.0), kd_bounds=(10.0, 200.0))  # fmt: skip
+    paper = tune_pid(sc, ship=ShipModel(), rudder=RudderLimits.from_deg(35.0, 7.0, name="r"), **kw)
+    ship = tune_pid(sc_s, ship=small, rudder=rud_s, time_scale="ship", **kw)
+    assert paper.feasible and ship.feasible
+    for k in ("kp", "ki", "kd"):
+        assert getattr(ship.config, k) == pytest.approx(getattr(paper.config, k), rel=1e-9, abs=1e-15)
+    assert ship.cost == pytest.approx(paper.cost * s, rel=1e-9)
+    with pytest.raises(ConfigError, match="time_scale"):
+        tune_pid(sc_s, ship=small, rudder=rud_s, time_scale="hull", **kw)

@@ -345,38 +345,33 @@ def _tune_key(hull: BenchShip, step: float) -> dict[str, Any]:
 def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
     """Tune ``pid-cell`` for one hull and step; the table is returned in the paper ship's time.
 
-    A hull that runs in its own time is tuned there (the start, the gain bounds, the period, dt and
-    the window rescaled by (L/U)/20 s), and the result is mapped back, so that the run's
-    ``time_scale = "ship"`` maps it onto the hull again.
+    The search is in the paper ship's time (the start, the gain bounds, the period, dt and the
+    noise as for the paper's ship) and a hull that runs in its own time runs each candidate there,
+    mapped by the run's ``time_scale = "ship"`` (:mod:`adpilot.sim.shiptime`), as the benchmark's
+    runs are.
     """
     from ..config import config_to_dict
     from ..control.pid import PIDConfig
     from ..control.registry import CONTROLLER_PRESETS
-    from ..control.timing import scale_controller_table
     from ..plant.disturbance import DISTURBANCE_PRESETS
     from ..plant.ship.nonlinear import plant_of
-    from ..plant.ship.timescale import time_scaled_noise
     from .tune import tune_pid
 
     hull, step = item
     f = hull.factor
-    noise = DISTURBANCE_PRESETS[hull.disturbance]  # as the runs have it: in the ship's time if it runs in it
-    if hull.time_scale == "ship":
-        noise = time_scaled_noise(noise, hull.dims)
+    scenario = _scaled_scenario(_turn("tune", step), f)  # the manoeuvre in the hull's seconds, as the runs have it
     _, params, period = CONTROLLER_PRESETS["pid-tuned"]  # its options and period; the gains from pid-nomoto
-    start_table = scale_controller_table({"type": "pid", "control_period_s": period, **params}, f)
-    start_table.pop("type")
-    period_f = start_table.pop("control_period_s")
+    start_table = dict(params)
     if TUNE_SETTINGS["start"] == "pid-nomoto":  # the model-based design for this hull and step as the start
         from ..control.pid_nomoto import scheduled_pd_gains
 
-        nomoto = bench_spec("pid-nomoto", _scaled_scenario(_turn("tune", step), f), hull)
+        nomoto = bench_spec("pid-nomoto", scenario, hull)
         kp, kd = scheduled_pd_gains(math.radians(step), *nomoto.build_controller().schedule())
-        start_table.update(kp=kp, kd=kd, ki=0.0)
+        start_table.update(kp=kp, kd=kd / f, ki=0.0)  # its kd [s] in the hull's time, here in the paper ship's
     start = PIDConfig(**start_table)
     t0 = time.monotonic()
     res = tune_pid(
-        _scaled_scenario(_turn("tune", step), f),
+        scenario,
         ship=plant_of(hull.particulars),
         rudder=RUDDER_PRESETS[hull.rudder],
         objective=TUNE_SETTINGS["objective"],
@@ -389,17 +384,16 @@ def _tune_one(item: tuple[BenchShip, float]) -> dict[str, Any]:
         seed=TUNE_SETTINGS["seed"],
         start=start,
         kp_bounds=(0.05, 50.0),
-        ki_bounds=(0.0, 0.05 / f),
-        kd_bounds=(0.5 * f, 500.0 * f),
-        control_period_s=period_f,
-        dt=BENCH_DT_S * f,
-        disturbance=noise,
+        ki_bounds=(0.0, 0.05),
+        kd_bounds=(0.5, 500.0),
+        control_period_s=period,
+        dt=BENCH_DT_S,
+        disturbance=DISTURBANCE_PRESETS[hull.disturbance],
         name="pid-cell",
         quiet=True,
+        time_scale=hull.time_scale,
     )
-    table = {"type": "pid", "control_period_s": period_f, **config_to_dict(res.config)}
-    if f != 1.0:
-        table = scale_controller_table(table, 1.0 / f)
+    table = {"type": "pid", "control_period_s": period, **config_to_dict(res.config)}
     return {"controller": table, "cost_s": res.cost, "feasible": res.feasible, "wall_s": time.monotonic() - t0}
 
 

@@ -75,10 +75,18 @@ def evaluate_pid(
     disturbance: WhiteNoise,
     settling_band: float = 0.02,
     engine: str = "compiled",
+    time_scale: str = "as-given",
 ) -> list[list[dict[str, Any]]]:
     """Leg metrics of ``cfg`` for each seed (each run a :class:`~adpilot.sim.RunSpec`)."""
     spec = pid_spec(
-        cfg, scenario, ship=ship, rudder=rudder, control_period_s=control_period_s, dt=dt, disturbance=disturbance
+        cfg,
+        scenario,
+        ship=ship,
+        rudder=rudder,
+        control_period_s=control_period_s,
+        dt=dt,
+        disturbance=disturbance,
+        time_scale=time_scale,
     )
     return [leg_metrics(run(spec.with_seed(s), engine), settling_band=settling_band, keeping=False) for s in seeds]
 
@@ -92,8 +100,14 @@ def pid_spec(
     control_period_s: float,
     dt: float,
     disturbance: WhiteNoise,
+    time_scale: str = "as-given",
 ) -> RunSpec:
-    """The run of one PID candidate (seed 0)."""
+    """The run of one PID candidate (seed 0).
+
+    With ``time_scale = "ship"`` the gains, ``control_period_s``, ``dt`` and ``disturbance`` are
+    given for the paper's ship and the spec maps them onto ``ship``'s own time
+    (:func:`adpilot.sim.shiptime.in_ship_time`); the scenario is in the ship's seconds either way.
+    """
     from ..config import config_to_dict
 
     table = {"type": "pid", "control_period_s": control_period_s, **config_to_dict(cfg)}
@@ -104,6 +118,7 @@ def pid_spec(
         rudder=rudder,
         disturbance=disturbance,
         dt_s=dt,
+        time_scale=time_scale,
     )
 
 
@@ -192,8 +207,15 @@ def tune_pid(
     settling_band: float = 0.02,
     name: str = "pid-tuned",
     quiet: bool = False,
+    time_scale: str = "as-given",
 ) -> TuneResult:
-    """Tune a PID (see module docstring). Returns the best gains, their cost and the history."""
+    """Tune a PID (see module docstring). Returns the best gains, their cost and the history.
+
+    ``time_scale = "ship"``: the search is in the paper ship's time (the gains and their bounds,
+    ``start``, ``control_period_s``, ``dt`` and ``disturbance`` are given for it) and every
+    candidate runs on ``ship`` in its own time, mapped there by :class:`~adpilot.sim.RunSpec`
+    (:mod:`adpilot.sim.shiptime`). The result is in the paper ship's time too.
+    """
     # every option is checked here, before the optimiser starts (an error inside its map would be
     # wrapped in SciPy's own RuntimeError)
     if objective not in OBJECTIVES:
@@ -217,7 +239,12 @@ def tune_pid(
     weights = dict(weights) if weights else {"iae": 1.0, "effort": 0.0}
     for k, v in weights.items():
         check_nonnegative(f"weights.{k}", v)
-    check_run_size(scenario, dt, control_period_s)
+    from ..sim.spec import TIME_SCALES
+
+    if time_scale not in TIME_SCALES:
+        raise ConfigError("time_scale", time_scale, f"must be one of {list(TIME_SCALES)}")
+    if time_scale == "as-given":
+        check_run_size(scenario, dt, control_period_s)
     disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
     targets = targets or {}
     check_int("seed_offset", seed_offset, 0, 2**62)
@@ -229,7 +256,18 @@ def tune_pid(
     def make(v: np.ndarray) -> PIDConfig:
         return PIDConfig(kp=float(10 ** v[0]), ki=float(v[1]), kd=float(10 ** v[2]), **base)
 
-    make(np.array([math.log10(kp_bounds[0]), ki_bounds[0], math.log10(kd_bounds[0])]))  # validates the options
+    lowest = make(np.array([math.log10(kp_bounds[0]), ki_bounds[0], math.log10(kd_bounds[0])]))  # validates them
+    if time_scale == "ship":  # the rescaled step and period, checked before the search (RunSpec checks them)
+        pid_spec(
+            lowest,
+            scenario,
+            ship=ship,
+            rudder=rudder,
+            control_period_s=control_period_s,
+            dt=dt,
+            disturbance=disturbance,
+            time_scale=time_scale,
+        )
     quiet_run = DISTURBANCE_PRESETS["none"]
 
     def cost_of(cfg: PIDConfig) -> tuple[float, bool, list]:
@@ -243,6 +281,7 @@ def tune_pid(
             dt=dt,
             disturbance=disturbance,
             settling_band=settling_band,
+            time_scale=time_scale,
         )
         # the travel budget is measured on what the controller does to the manoeuvre: a noise-free run
         travel = math.inf
@@ -257,6 +296,7 @@ def tune_pid(
                 dt=dt,
                 disturbance=quiet_run,
                 settling_band=settling_band,
+                time_scale=time_scale,
             )[0]
             travel = sum(leg["rudder_travel_deg"] for leg in clean)
         c, ok = _cost(

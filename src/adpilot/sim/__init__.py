@@ -1,6 +1,7 @@
 """Simulation: a run specification, two engines and a batch runner.
 
 - :class:`RunSpec` (:mod:`.spec`): one frozen, validated description of a run.
+- :func:`~.shiptime.in_ship_time` (:mod:`.shiptime`): a run's times in its ship's own time (``time_scale = "ship"``).
 - :func:`simulate` (:mod:`.reference`): the readable reference loop over controller objects (the oracle).
 - :mod:`.compiled`: the same loop compiled with numba over packed arrays (the default engine), with
   :mod:`.kernel_base`, :mod:`.kernel_nets`, :mod:`.kernel_learners`, :mod:`.kernel_plant` and

@@ -245,21 +245,6 @@ def _template(controller_json: str, ship: ShipParticulars | NonlinearHull, rudde
     return controller_from_mapping(ctrl, plant, rudder)
 
 
-def _check_scaled(dt: float, ctrl: dict[str, Any], factor: float) -> None:
-    """A rescaled dt or control period outside its range: say that it was derived, and from what."""
-    from ..control.registry import CONTROL_PERIOD_RANGE_S
-    from .plant import DT_RANGE_S
-
-    why = f"(time_scale = 'ship' multiplied the given value by (L/U)/20 s = {factor:.4g}; give smaller or larger"
-    lo, hi = DT_RANGE_S
-    if not lo <= dt <= hi:
-        raise ConfigError("simulation.dt_s", dt, f"must be in [{lo:g}, {hi:g}] s {why} dt_s)")
-    period = ctrl.get("control_period_s")
-    lo, hi = CONTROL_PERIOD_RANGE_S
-    if isinstance(period, (int, float)) and not lo <= period <= hi:
-        raise ConfigError("controller.control_period_s", period, f"must be in [{lo:g}, {hi:g}] s {why} periods)")
-
-
 # ---------------------------------------------------------------------------------------------
 # the specification
 # ---------------------------------------------------------------------------------------------
@@ -438,14 +423,10 @@ class RunSpec:
             ctrl = controller_from_mapping(ctrl, _model(ship), rudder).config()
         factor = None
         if time_scale == "ship":
-            from ..control.timing import scale_controller_table
-            from ..plant.ship.timescale import time_scale_factor, time_scaled_noise
+            from .shiptime import in_ship_time
 
-            factor = time_scale_factor(_model(ship))
-            ctrl = scale_controller_table(ctrl, factor)
-            dt = float(dt) * factor
-            _check_scaled(dt, ctrl, factor)
-            dist = time_scaled_noise(dist, _model(ship).particulars)
+            scaled = in_ship_time(ctrl, dt, dist, _model(ship).particulars)
+            ctrl, dt, dist, factor = scaled.controller, scaled.dt_s, scaled.disturbance, scaled.factor
         elif isinstance(data, dict):
             factor = _given_factor(data.get("run"), ship)
         return cls(
