@@ -1,4 +1,4 @@
-"""SB3 SAC on the ``learned`` policy's own task (issue 19's baseline): same hulls, observation, score.
+"""SB3 SAC on the ``learned`` policy's own task (its learning baseline): same hulls, observation, score.
 
 Trains SAC (stable-baselines3, the ``sb3`` extra) on ``adpilot/RandomHulls-v0`` (the training
 distribution's hulls, one course change per episode, the agent seeing what the ``learned`` policy
@@ -9,16 +9,73 @@ better). Prints one JSON line and writes it to ``--out``::
 
     python examples/sac_random_hulls.py --steps 100000 --seed 0 --out sac.json
     python examples/sac_random_hulls.py --quick          # a smoke run (2 000 steps, 4 episodes)
+
+``--table`` makes the SAC rows of ``docs/learned.md``'s table from such files, as a CSV at ``--out``
+and as Markdown on standard output (one row per file, in the order given)::
+
+    python examples/sac_random_hulls.py --table docs/data/sac-random-hulls-seed*.json --out docs/data/sac-random-hulls.csv
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import math
 import time
 
 import numpy as np
+
+#: The columns of ``--table``'s CSV.
+TABLE_COLUMNS = ("agent", "seed", "training_min", "transitions_per_s", "transitions", "validation_score",
+                 "geomean_settling_ship_times", "settled_pct")  # fmt: skip
+
+
+def table_rows(paths: list[str]) -> list[dict]:
+    """One row per SAC result file (see module docstring), numbers as the files hold them."""
+    rows = []
+    for p in paths:
+        with open(p, encoding="utf-8") as f:
+            d = json.load(f)
+        rows.append(
+            {
+                "agent": f"SAC, seed {d['seed']}",
+                "seed": d["seed"],
+                "training_min": d["sac_wall_s"] / 60.0,
+                "transitions_per_s": d["sac_transitions_per_s"],
+                "transitions": d["steps"],
+                "validation_score": d["sac"]["score"],
+                "geomean_settling_ship_times": d["sac"]["geomean_settling"],
+                "settled_pct": 100.0 * d["sac"]["settled"],
+            }
+        )
+    return rows
+
+
+def table(paths: list[str], out: str | None) -> int:
+    rows = table_rows(paths)
+    if out:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, TABLE_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+        with open(out, "w", encoding="utf-8") as f:
+            f.write(buf.getvalue())
+    for line in table_markdown(rows):
+        print(line)
+    return 0
+
+
+def table_markdown(rows: list[dict]) -> list[str]:
+    """The Markdown rows of ``rows`` (as ``docs/learned.md`` has them)."""
+    out = []
+    for r in rows:
+        n = f"{r['transitions']:,}".replace(",", " ")
+        out.append(f"| {r['agent']} | {r['training_min']:.2g} min ({r['transitions_per_s']:.0f} transitions/s) | "
+                   f"{n} | {r['validation_score']:.2f} | {r['geomean_settling_ship_times']:.2f} | "
+                   f"{r['settled_pct']:.0f} % |")  # fmt: skip
+    return out
 
 
 def main() -> int:
@@ -28,7 +85,10 @@ def main() -> int:
     ap.add_argument("--episodes", type=int, default=128, help="validation episodes (the trainer's)")
     ap.add_argument("--out", default=None)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--table", nargs="+", metavar="JSON", help="make the SAC table from these result files")
     a = ap.parse_args()
+    if a.table:
+        return table(a.table, a.out)
     if a.quick:
         a.steps, a.episodes = 2000, 4
     try:

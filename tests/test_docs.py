@@ -174,3 +174,29 @@ def test_the_readme_sea_numbers_are_the_keeping_csvs():
     off = [geo(c, "off") for c in names]
     assert f"at {min(on):.2f}–{max(on):.2f}× the LQG limit J*" in README
     assert f"{min(off):.2f}–{max(off):.2f}×" in README
+
+
+def test_the_sac_table_in_learned_md_is_made_from_its_result_files(tmp_path):
+    """docs/learned.md's SAC rows and docs/data/sac-random-hulls.csv are what ``--table`` makes of the
+    five result files; its ``learned`` rows are the files' own evaluation of the shipped policy."""
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("sac_example", ROOT / "examples" / "sac_random_hulls.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    files = [str(ROOT / "docs" / "data" / f"sac-random-hulls-seed{i}.json") for i in range(5)]
+    doc = (ROOT / "docs" / "learned.md").read_text(encoding="utf-8")
+    rows = [line for line in doc.splitlines() if line.startswith("| SAC, seed")]
+    assert rows == mod.table_markdown(mod.table_rows(files))
+    out = tmp_path / "sac.csv"
+    assert mod.table(files, str(out)) == 0
+    assert out.read_text() == (ROOT / "docs" / "data" / "sac-random-hulls.csv").read_text()
+    d = json.loads(Path(files[0]).read_text())
+    lines = doc.splitlines()
+    after = lines[lines.index(rows[-1]) + 1 :][:2]  # the table's two rows under the SAC ones
+    for label, key in (("`learned` (shipped, format 2)", "learned"), ("`learned`, format 1", "learned_format_1")):
+        (line,) = [x for x in after if x.startswith(f"| {label} |")]
+        cells = [c.strip().strip("*") for c in line.strip("|").split("|")]
+        assert cells[3] == f"{d[key]['score']:.2f}" and cells[4] == f"{d[key]['geomean_settling']:.2f}", line
+        assert cells[5] == f"{100 * d[key]['settled']:.0f} %", line
