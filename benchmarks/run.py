@@ -3,7 +3,7 @@
 Run with ``make bench`` (or ``python benchmarks/run.py [--fast]``). Nothing here is a unit test: the
 numbers depend on the machine (and on what else runs on it); the ratios are what to compare.
 
-Rows (targets from issue 8, reported, not asserted):
+Rows (the targets are reported, not asserted):
 
 1. one S2 (narrow-river) episode, the parallel method learning every 0.01 s: the compiled engine vs
    the naive per-step NumPy port of ``benchmarks/naive_parallel.py`` (target ≥ 250×); with and
@@ -17,19 +17,19 @@ Rows (targets from issue 8, reported, not asserted):
    fresh process on the reference engine;
 6. peak memory (max RSS) of the 1000-seed batch against a process that only imports adpilot;
 7. sweep throughput with 2 Dask workers against 1 (target ≥ 1.8×);
-8. (issue 9) one MPC QP solve with the project's interior-point solver against its NumPy-form
+8. one MPC QP solve with the project's interior-point solver against its NumPy-form
    iteration (the solver before its allocation-free loops; target ≥ 2×), OSQP and Clarabel on
    the same QPs (captured from a 10° turn; each solver given the problem as it needs it), and
    ``adpilot benchmark --quick`` end to end (target ≤ 60 s; the full benchmark's ≤ 10 min is measured
    by ``make benchmark``, see the README);
-9. (issue 17) one episode on the MMG tanker (``kvlcc2-mmg``): the compiled engine against the
+9. one episode on the MMG tanker (``kvlcc2-mmg``): the compiled engine against the
    reference engine (target ≥ 100×), each checked to agree to 1e-9 first.
-10. (issue 20) ``adpilot sil`` as fast as it can on the paper hull: ten minutes of ship time against
+10. ``adpilot sil`` as fast as it can on the paper hull: ten minutes of ship time against
     ten minutes of real time (target ≥ 100× real time), and against the same run on the reference
     engine; ``adpilot autopilot``'s latency from a heading sentence in to the rudder order out
     (measured by the client, over loopback TCP, so both crossings count), p99 against a bare echo
     over the same loopback (target p99 ≤ 5 ms), quiet and under a 10 kHz flood of junk sentences.
-11. (issue 19) training throughput in transitions (control periods) per second: the batched trainer
+11. training throughput in transitions (control periods) per second: the batched trainer
     of the ``learned`` policy (32 policies × 64 random hulls stepped together) against the
     reference-engine ADHDP trainer and against SB3 SAC on ``adpilot/RandomHulls-v0`` (the same
     task; if installed), and the shipped policy's whole training (``adpilot train-policy`` with its

@@ -70,7 +70,7 @@ def bench_episode() -> None:
 
 
 def bench_mmg_episode() -> None:
-    """(issue 17) One MMG episode: the benchmark's cell ``kvlcc2-mmg/river-stbd`` (0 → 90 → 0 → 90° in
+    """One MMG episode: the benchmark's cell ``kvlcc2-mmg/river-stbd`` (0 → 90 → 0 → 90° in
     the tanker's time, 1200 s at 0.1 s) with ``pid-nomoto`` and the learning ``parallel``: the compiled
     engine against the reference engine (target ≥ 100×)."""
     from adpilot.experiments.cells import BenchCell
@@ -102,7 +102,7 @@ def bench_mmg_episode() -> None:
 
 
 def bench_sea() -> None:
-    """(issue 18) Runs in a sea state: ten minutes of course keeping in ``ss5`` with the wave observer,
+    """Runs in a sea state: ten minutes of course keeping in ``ss5`` with the wave observer,
     compiled against the reference engine; and a Python controller (MPC) whose periods the kernel's
     inner loop steps, against the same run on the reference engine (the MMG tanker, where the Python
     RK4 is half of an MPC run)."""

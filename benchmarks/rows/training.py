@@ -16,7 +16,7 @@ TARGET_NOT_MEASURED = "the 15 min target, not a measurement"
 
 
 def bench_training(fast: bool) -> None:
-    """(issue 19) Training throughput: the batched trainer against the reference-engine trainer and SB3 SAC."""
+    """Training throughput: the batched trainer against the reference-engine trainer and SB3 SAC."""
     from adpilot.control.learned import START
     from adpilot.experiments.policy_search import SearchConfig, train_policy
     from adpilot.sim.batched import HullDistribution, rollout, sample_batch
@@ -27,7 +27,7 @@ def bench_training(fast: bool) -> None:
     out = rollout(params, batch)
     t_b = time.perf_counter() - t0
     tps = out["transitions"] / t_b
-    # the reference-engine trainer (issue 10): ADHDP from random weights on the fleet curriculum,
+    # the reference-engine trainer: ADHDP from random weights on the fleet curriculum,
     # 2 legs × 150 s at 0.5 s = 600 transitions per episode
     eps = 2 if fast else 4
     with tempfile.TemporaryDirectory() as d:

@@ -93,7 +93,7 @@ def _echo_latencies(n: int) -> list[float]:
 
 
 def bench_wire(n: int) -> None:
-    """(issue 20) The sil as fast as it can, and the autopilot's heading-to-order latency."""
+    """The sil as fast as it can, and the autopilot's heading-to-order latency."""
     from adpilot.wire.loopback import start, wait_port
 
     with tempfile.TemporaryDirectory() as d:

@@ -1,4 +1,4 @@
-"""``adpilot train-policy``: train the ``learned`` policy on random hulls (issue 19, docs/learning.md)."""
+"""``adpilot train-policy``: train the ``learned`` policy on random hulls (docs/learning.md)."""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ the literal one):
   weights the actor picks the right turn direction only by chance);
 - the agent's options (critic form, biases, schedules, replay, …) in :class:`~.adhdp.ADHDPConfig`.
 
-Options for learning the task from random weights (issue 10; defaults = the paper's form):
+Options for learning the task from random weights (defaults = the paper's form):
 
 - ``observation`` = "paper" ([e, ė]) / "markov": the normalised vector of
   :mod:`adpilot.control.observation` ``[e/π, ė/0.02, δ/δ_max, ∫e dt/30]`` (the applied rudder makes

@@ -394,7 +394,7 @@ ADHDP_PAPER = {
     },
 }
 
-#: ADHDP set up to learn the heading task from random weights (issue 10; docs/learning.md): the
+#: ADHDP set up to learn the heading task from random weights (docs/learning.md): the
 #: markov observation with √e and e/step features, the rudder rate as action, the settling utility,
 #: replay with 5-step returns, twin critics and target networks with policy smoothing and a delayed
 #: actor (TD3's three parts), Adam, exploration decaying over ~70 training episodes, gradient

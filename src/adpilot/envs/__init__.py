@@ -44,7 +44,7 @@ if ENV_ID_V1 not in gym.registry:
         id=ENV_ID_V1, entry_point="adpilot.envs.heading:HeadingControlEnv", kwargs=V1_KWARGS, max_episode_steps=600
     )
 
-#: The ``learned`` policy's training task (issue 19): a random hull of the training distribution and one
+#: The ``learned`` policy's training task: a random hull of the training distribution and one
 #: course change per episode, the agent seeing what the ``learned`` policy sees (:mod:`.random_hulls`).
 ENV_ID_HULLS = "adpilot/RandomHulls-v0"
 if ENV_ID_HULLS not in gym.registry:

@@ -1,4 +1,4 @@
-"""The ``learned`` policy's training task as a Gymnasium environment, for baselines (SB3 SAC): issue 19.
+"""The ``learned`` policy's training task as a Gymnasium environment, for baselines (SB3 SAC).
 
 ``adpilot/RandomHulls-v0``: one episode of :func:`adpilot.sim.batched.sample_batch` (a random hull of
 the :class:`~adpilot.sim.batched.HullDistribution`, its rudder, noise and one course change) stepped

@@ -455,7 +455,7 @@ def _adaptive_from_linearisation() -> dict[str, Any]:
 
 
 #: ``mpc-adaptive`` on a nonlinear hull: it starts from the hull's linearisation (``model = "known"``
-#: is the linearisation there), not from the paper's hull scaled as on the linear hulls (issue 17).
+#: is the linearisation there), not from the paper's hull scaled as on the linear hulls.
 ADAPTIVE_FROM_LINEARISATION = _adaptive_from_linearisation()
 
 

@@ -101,12 +101,12 @@ VALIDATION_MANOEUVRES: dict[str, Scenario] = {
 #: The bounds' zero-order-hold grid step [s] for the paper's ship (scaled by each hull's time factor).
 BOUND_GRID_S = 0.25
 
-#: The nonlinear hulls of the benchmark (issue 17): the MMG tanker and the Mariner's polynomial model.
+#: The nonlinear hulls of the benchmark: the MMG tanker and the Mariner's polynomial model.
 NONLINEAR_FLEET = ("kvlcc2-mmg", "mariner-nl")
 #: Every ship of the benchmark: the linear fleet and the nonlinear hulls.
 BENCH_FLEET = (*FLEET, *NONLINEAR_FLEET)
 
-#: The sea-state axis (issue 18): these sea states, on these hulls (small, medium, large; linear and
+#: The sea-state axis: these sea states, on these hulls (small, medium, large; linear and
 #: nonlinear), these manoeuvres: ten minutes of course keeping, and the 90° course change.
 SEA_STATES = ("calm", "ss3", "ss5")
 #: (``usv-6`` left the axis with the 10 seeds: every sea state from ss3 up is outside the wave-yaw
@@ -145,7 +145,7 @@ class BenchShip:
         ``ship``: the run's dt, the controllers' times, the windows and the bound's grid in the ship's
         own time (:mod:`adpilot.plant.ship.timescale`).
     disturbance : str
-        The runs' disturbance: ``default`` (the paper's white noise, the benchmark since issue 9),
+        The runs' disturbance: ``default`` (the paper's white noise, as in the first benchmark),
         ``none`` (no noise), or a sea state of the sea axis (``calm``, ``ss3``, ``ss5``: the hull of a
         sea cell, :func:`sea_cells`).
     """
@@ -202,7 +202,7 @@ def bench_ship(name: str, rudder: str | None = None, disturbance: str = "default
         if name in ORIGINAL_FLEET:
             return BenchShip(name, p, rudder or BENCH_RUDDER, "as-given", d)
         return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
-    if name in HELD_OUT:  # issue 19's held-out hulls: in their own time, the rudder of their class
+    if name in HELD_OUT:  # the held-out hulls: in their own time, the rudder of their class
         p = HELD_OUT[name]
         return BenchShip(name, p, rudder or rudder_for_ship(p.length_m, p.speed_mps), "ship", d)
     if not (name.endswith(".toml") or Path(name).is_file()):

@@ -1,4 +1,4 @@
-"""Learning experiments (issue 10): the leaderboard score of a controller, learning curves, online adaptation.
+"""Learning experiments: the leaderboard score of a controller, learning curves, online adaptation.
 
 - :func:`score_controller`: the benchmark's score (:mod:`adpilot.report.leaderboard`: geometric mean
   over cells of settling ÷ bound, worst cell, share of good cells) of a live controller object or a

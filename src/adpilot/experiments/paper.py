@@ -93,7 +93,7 @@ def default_cells(extra_controllers: tuple[str, ...] = ()) -> list[Cell]:
 def trained_controllers() -> tuple[tuple[str, str], ...]:
     """(label, spec) of the packaged trained controllers, learning on and frozen.
 
-    The ADHDP trained from random weights (issue 10) and the ``learned`` policy (issue 19).
+    The ADHDP trained from random weights and the ``learned`` policy.
 
     Empty if the package was built without it (docs/learning.md says how it is made).
     """
@@ -104,7 +104,7 @@ def trained_controllers() -> tuple[tuple[str, str], ...]:
     path = packaged_controller_path("adhdp-trained")
     if path is not None and path.is_file():
         out = (("adhdp-trained", "adhdp-trained"), ("adhdp-trained-frozen", "frozen:adhdp-trained"))
-    if "learned" in CONTROLLER_PRESETS:  # issue 19: the policy trained on random hulls, and its frozen copy
+    if "learned" in CONTROLLER_PRESETS:  # the policy trained on random hulls, and its frozen copy
         out += (("learned", "learned"), ("learned-frozen", "learned-frozen"))
     return out
 

@@ -1,4 +1,4 @@
-"""Training the ``learned`` policy: the cross-entropy method on the batched environment (issue 19).
+"""Training the ``learned`` policy: the cross-entropy method on the batched environment.
 
 Each generation draws ``population`` coefficient vectors around the search's mean (the mean itself
 among them), runs all of them on ``episodes`` fresh random episodes of the training distribution at

@@ -17,7 +17,7 @@ small-craft   35°          40 °/s         electric rudder servo of a small USV
                                           60° in 0.2–1 s); leisure-boat hydraulic drives are slower
                                           (6–12 s hard over to hard over)
 fast          35°          7 °/s          a fast-acting steering gear of a mid-size ship (the benchmark's
-                                          rudder since issue 9; 2–3× the SOLAS minimum, as two pumps give)
+                                          rudder; 2–3× the SOLAS minimum, as two pumps give)
 solas         35°          2.32 °/s       SOLAS II-1 Reg. 29.3.2: 35° on one side to 30° on the other in
                                           ≤ 28 s, the rate of large ships (SIMMAN's KVLCC2 uses it)
 ============ ============ ============== ==================================================================

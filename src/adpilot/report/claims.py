@@ -228,7 +228,7 @@ def claims_markdown(rows: list[dict[str, Any]], runs: dict[tuple, list[dict]], n
         )
         out.append(f"| Online, model-free learning makes ADHDP work (S1) | {ev} | {verdict} |")
         if mode == "realistic" and T.get(mode, s1, 0, "adhdp-trained", "settling_time_s") is not None:
-            # 7. issue 10: trained from random weights over random episodes of the fleet, then deployed
+            # 7. trained from random weights over random episodes of the fleet, then deployed
             ok_t, n_t = T.success(mode, s1, "adhdp-trained")
             st = {
                 c: T.med(mode, s1, 0, c, "settling_time_s")

@@ -13,7 +13,7 @@ the end of its window: Σ windows ÷ Σ bounds), the worst cell, and the share o
 settles with a median overshoot ≤ 5 %; the same per size class of hull (small < 24 m, medium, large
 ≥ 200 m).
 
-The sea axis (``MANOEUVRE@SEA`` cells, issue 18) is scored apart, so that the numbers above stay those
+The sea axis (``MANOEUVRE@SEA`` cells) is scored apart, so that the numbers above stay those
 of the paper's white noise: per controller and sea state, the geometric mean of settling ÷ bound over
 the 90° course changes (the bound is calm water's), and over the ten-minute course-keeping cells the
 median of the heading error RMS (compass: hull and wave yaw), the rudder rate RMS, the rudder reversals

@@ -100,7 +100,7 @@ def _resolve_controller(value: Any) -> dict[str, Any]:
         return {"type": family, "control_period_s": period, **copy.deepcopy(params)}
     frozen = value.startswith("frozen:")
     name = value[len("frozen:") :] if frozen else value
-    if name.endswith(".json"):  # a learned policy file (issue 19)
+    if name.endswith(".json"):  # a learned policy file
         from ..control.learned import policy_table
 
         return policy_table(name, learning=not frozen)

@@ -20,7 +20,7 @@ name                      what changes (from the paper's Table 1 ship unless sai
 ``unstable``              centre of gravity 8 m aft: directionally unstable (T1 < 0)
 ========================= ================================================================
 
-**The scale fleet** (issue 16): hulls far from the paper's, from a small USV to a very large
+**The scale fleet**: hulls far from the paper's, from a small USV to a very large
 tanker. They are run in their own time (``time_scale = "ship"``) with the rudder of their class
 (:func:`adpilot.plant.actuator.rudder_for_ship`); :data:`SCALE_FLEET` lists them.
 
@@ -113,14 +113,14 @@ FLEET: dict[str, ShipParticulars] = {
 }
 
 #: The hulls run in their own time scale with the rudder of their class (the rest of the fleet keeps
-#: the paper's time numbers and the ``fast`` rudder, as since issue 9).
+#: the paper's time numbers and the ``fast`` rudder, as in the first benchmark).
 SCALE_FLEET = ("usv-6", "patrol-40", "kvlcc2", "ulcv-400")
-#: The nine ships of the benchmark before issue 16 (the paper's hull and its variants): the learning
+#: The nine ships of the first benchmark (the paper's hull and its variants): the learning
 #: curriculum, the Gymnasium env's random ships and the learning experiments draw from these.
 ORIGINAL_FLEET = tuple(name for name in FLEET if name not in SCALE_FLEET)
 
 
-#: **Held-out hulls** (issue 19): chosen before the ``learned`` policy was trained, never drawn by its
+#: **Held-out hulls**: chosen before the ``learned`` policy was trained, never drawn by its
 #: training (which draws hulls from continuous ranges, :class:`adpilot.sim.batched.HullDistribution`)
 #: and not in the benchmark's default fleet; ``adpilot benchmark --ships`` takes their names, and they
 #: run in their own time with the rudder of their class. Our reasoning for each (typical of its type):

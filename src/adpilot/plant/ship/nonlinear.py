@@ -1,6 +1,6 @@
 r"""Nonlinear hulls behind the :class:`~adpilot.sim.plant.Plant` interface, and their linearisation.
 
-Two models (issue 17): the MMG standard method (:mod:`adpilot.plant.ship.mmg`, the KVLCC2 tanker)
+Two models: the MMG standard method (:mod:`adpilot.plant.ship.mmg`, the KVLCC2 tanker)
 and the whole-ship polynomial model of the Mariner (:mod:`adpilot.plant.ship.abkowitz`).
 
 A :class:`NonlinearHull` is the data (particulars, coefficients, propeller); a
