@@ -79,7 +79,7 @@ test: $(VENV)/.dev
 # real processes, all of which `make test` and CI run
 FAST_IGNORE = --ignore=tests/wire --ignore=tests/experiments --ignore=tests/sim/test_engines.py \
   --ignore=tests/sim/test_nonlinear_engines.py --ignore=tests/report/test_reproduce.py --ignore=tests/test_robustness.py \
-  --ignore=tests/test_hardening.py --ignore=tests/envs
+  --ignore=tests/hardening --ignore=tests/envs
 test-fast: $(VENV)/.dev
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) -q -m "not slow" $(FAST_IGNORE) --durations=10
 

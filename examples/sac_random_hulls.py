@@ -13,7 +13,8 @@ better). Prints one JSON line and writes it to ``--out``::
 ``--table`` makes the SAC rows of ``docs/learned.md``'s table from such files, as a CSV at ``--out``
 and as Markdown on standard output (one row per file, in the order given)::
 
-    python examples/sac_random_hulls.py --table docs/data/sac-random-hulls-seed*.json --out docs/data/sac-random-hulls.csv
+    python examples/sac_random_hulls.py --table docs/data/sac-random-hulls-seed*.json \\
+        --out docs/data/sac-random-hulls.csv
 """
 
 from __future__ import annotations

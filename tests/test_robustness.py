@@ -50,14 +50,14 @@ def test_temporaries_of_killed_writers_are_removed(tmp_path):
     assert clean_stale_tmp(tmp_path) == []
 
 
-def test_damaged_stored_runs_are_recomputed_not_trusted(tmp_path, capsys):
+def test_damaged_stored_runs_are_recomputed_not_trusted(tmp_path, capsys, paper_bounds):
     import sqlite3
 
     from adpilot.experiments.paper import Cell
     from adpilot.experiments.reproduce import load_results, reproduce
 
     cells = [Cell("paper", "turn-90", "pid-paper", "pid-paper", "unlimited")]
-    reproduce(tmp_path, seeds=3, cells=cells, quiet=True)
+    reproduce(paper_bounds(tmp_path), seeds=3, cells=cells, quiet=True)
     from adpilot.experiments.reproduce import paper_plan
 
     plan = paper_plan(3, cells)
@@ -123,10 +123,11 @@ def test_settle_bound_does_not_depend_on_the_tail_on_a_slow_ship():
 
     ship = ShipModel(replace(PAPER_SHIP, speed_mps=4.5))
     args = (ship.A, ship.B, 0.0, math.pi / 2, math.radians(35.0), math.radians(7.0))
-    auto = min_time_settle_in_band(*args)
+    h = 0.5  # twice the default grid (3× cheaper): 113.17 s, against 113.29 s on the default grid
+    auto = min_time_settle_in_band(*args, grid_s=h)
     assert auto.tail_converged and auto.tail_s >= 120.0
     assert auto.time_s == pytest.approx(113.3, abs=0.5)  # a 60 s tail gave 146.9 s
     # a tail four times longer cannot do a grid step better (an independent LP at T − h)
-    p = _problem(*args, 0.25)
-    assert not p.feasible(auto.time_s - 0.25, "settle-in-band", 0.02, 4 * auto.tail_s)[0]
+    p = _problem(*args, h)
+    assert not p.feasible(auto.time_s - h, "settle-in-band", 0.02, 4 * auto.tail_s)[0]
     assert p.feasible(auto.time_s + 0.01, "settle-in-band", 0.02, 4 * auto.tail_s)[0]

@@ -129,12 +129,17 @@ def test_a_damaged_sb3_file_is_a_clear_error(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_callable_policy_runs_through_reproduce(tmp_path):
+def test_a_callable_policy_runs_through_reproduce(tmp_path, paper_bounds):
     import csv
 
+    from adpilot.experiments.paper import default_cells
     from adpilot.experiments.reproduce import reproduce
 
-    reproduce(tmp_path, quick=True, quiet=True, workers=1, extra_controllers=("callable:tests.helpers.policies:pd",))
+    extra = ("callable:tests.helpers.policies:pd",)
+    # its own cells and the tuned PID's beside them (the other cells are the reproduction's own tests')
+    cells = [c for c in default_cells(extra) if c.label in (extra[0], "pid-tuned")]
+    assert len(cells) == 4
+    reproduce(paper_bounds(tmp_path), quick=True, quiet=True, workers=1, extra_controllers=extra, cells=cells)
     with (tmp_path / "table2.csv").open() as f:
         rows = [r for r in csv.DictReader(f) if r["controller"] == "callable:tests.helpers.policies:pd"]
     assert rows and {r["mode"] for r in rows} == {"realistic"}

@@ -138,6 +138,16 @@ def test_the_per_cell_pid_is_tuned_once_and_is_feasible(tmp_path, monkeypatch):
     tables = bm.cell_pid_tables(tmp_path, cells, quiet=True)
     doc = json.loads((tmp_path / "tuned" / "fast-30.json").read_text())
     assert doc["feasible"] and tables["fast:30"]["type"] == "pid"
+    # its runs, like every controller's, settle no faster than the cell's time-optimal bound
+    from adpilot.plant.actuator import RUDDER_PRESETS
+
+    ship = bm.bench_ship("fast")
+    model, lim = ShipModel(ship.particulars), RUDDER_PRESETS[ship.rudder]
+    bound = min_time_settle_in_band(model.A, model.B, 0.0, math.radians(30), lim.max_angle_rad, lim.max_rate_radps)
+    bound = bound.time_s
+    for seed in (0, 1):
+        m = leg_metrics(run(bm.bench_spec(tables["fast:30"], cells[0].scenario, ship, seed=seed)))[0]
+        assert bound <= m["settling_time_s"] <= doc["cost_s"] * 1.5, (seed, bound, m["settling_time_s"])
     monkeypatch.setattr(bm, "_tune_one", lambda item: (_ for _ in ()).throw(AssertionError("retuned")))
     assert bm.cell_pid_tables(tmp_path, cells, quiet=True) == tables
 
@@ -190,6 +200,8 @@ def test_an_sb3_model_appears_on_the_leaderboard(tmp_path):
             "--quick",
             "--seeds",
             "1",
+            "--seas",
+            "none",
             "--workers",
             "1",
             "--quiet",
@@ -224,12 +236,16 @@ def test_killed_benchmark_resumes_and_stores_every_run_once(tmp_path):
         "--quick",
         "--controllers",
         "mpc",
+        "--seeds",
+        "1",
+        "--seas",
+        "none",
         "--workers",
         "1",
         "--quiet",
     ]
     partial = kill_once_stored(cmd, out / "runs.sqlite", 3)
-    total = (3 * 3 + 2 * 2) * 2  # (3 ships × 3 manoeuvres + 2 sea pairs × 2 manoeuvres) × 2 seeds
+    total = 3 * 3  # 3 ships × 3 manoeuvres × 1 seed (no sea cells: a resume is the same code for them)
     assert 3 <= partial < total
     done = subprocess.run(cmd[:-1], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr

@@ -42,19 +42,23 @@ def _leaderboard(out: Path) -> list[dict[str, str]]:
 
 @pytest.fixture(scope="module")
 def stored(tmp_path_factory):
-    """The quick benchmark CI ran (``ADPILOT_BENCH_DIR``), else a small one: three cells, every default controller."""
+    """The quick benchmark CI ran (``ADPILOT_BENCH_DIR``), else a small one: three cells, every default
+    controller but ``pid-cell`` (its tuning is 40 % of this benchmark; CI's check of the quick benchmark
+    has it, and its tuned runs are checked against their bound in ``test_benchmark.py``)."""
     given = os.environ.get("ADPILOT_BENCH_DIR")
     if given:
-        return Path(given)
+        return Path(given), set(bm.DEFAULT_CONTROLLERS)
     out = tmp_path_factory.mktemp("bench")
     cells = [BenchCell("paper", "stbd-10"), BenchCell("unstable", "port-90"), BenchCell("usv-6", "river-stbd")]
-    benchmark(out, cells=cells, seeds=1, workers=2, quiet=True)
-    return out
+    controllers = tuple(c for c in bm.DEFAULT_CONTROLLERS if c != "pid-cell")
+    benchmark(out, cells=cells, seeds=1, workers=2, quiet=True, controllers=controllers)
+    return out, set(controllers)
 
 
 def test_no_stored_run_settles_faster_than_its_cells_bound(stored):
+    stored, controllers = stored
     rows = _leaderboard(stored)
-    assert rows and {r["controller"] for r in rows} >= set(bm.DEFAULT_CONTROLLERS)
+    assert rows and {r["controller"] for r in rows} >= controllers
     below = [(r["controller"], r["cell"], r["runs_below_bound"]) for r in rows if int(r["runs_below_bound"] or 0)]
     assert below == []
 

@@ -242,7 +242,7 @@ def test_a_damaged_store_is_refused_with_one_line(tmp_path, capsys):
 
 SLOW = """
 [sweep]
-seeds = 8
+seeds = 5
 name = "slow"
 [base]
 controller = "adhdp-paper"
@@ -250,7 +250,7 @@ scenario = "turn-90"
 [grid]
 "controller.agent.alpha" = [0.9, 0.95]
 """
-N_SLOW = 16
+N_SLOW = 10  # 2 points × 5 seeds: 3 stored at the kill leaves 7 to run
 
 
 def _adpilot(*args: str) -> list[str]:
@@ -296,7 +296,7 @@ def test_sigkill_mid_sweep_then_resume_stores_every_run_once(tmp_path, workers, 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
 @pytest.mark.parametrize("executor", [["--workers", "2"], ["--dask", "local", "--workers", "2"]], ids=["pool", "dask"])
 def test_killing_the_parent_leaves_no_orphaned_worker(tmp_path, executor):
-    f = _write(tmp_path, SLOW.replace("seeds = 8", "seeds = 200"))
+    f = _write(tmp_path, SLOW.replace("seeds = 5", "seeds = 200"))
     proc = subprocess.Popen(
         _adpilot("sweep", str(f), "--out", str(tmp_path / "o"), *executor, "--engine", "python", "--quiet"),
         stdout=subprocess.DEVNULL,

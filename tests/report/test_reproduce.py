@@ -109,7 +109,7 @@ def test_report_has_a_verdict_per_claim_and_mode(quick):
         assert len(claims) == expected[mode], section
 
 
-def test_saved_controller_joins_the_reproduction(tmp_path):
+def test_saved_controller_joins_the_reproduction(tmp_path, paper_bounds):
     from adpilot.control import make_controller
     from adpilot.control.saved import save_controller
     from adpilot.experiments.paper import Cell as Job
@@ -124,6 +124,8 @@ def test_saved_controller_joins_the_reproduction(tmp_path):
     ctrl.reset(np.random.default_rng(0))
     save_controller(ctrl, f, ship=ShipModel(), rudder=rudder_preset("fast"))
     jobs = [Job("realistic", "turn-90-long", "pid-fast", "pid-fast", "fast")]
+    for d in "abc":
+        paper_bounds(tmp_path / d)
     s1 = reproduce(
         tmp_path / "a",
         seeds=2,
@@ -192,14 +194,17 @@ def test_the_reproduction_numbers_did_not_change(quick):
             assert math.isclose(float(a), float(b), rel_tol=PINNED_ACROSS_MACHINES), (k, f, a, b)
 
 
-def test_the_reproduction_is_bit_identical_for_another_vector_width(quick, tmp_path):
+def test_the_reproduction_is_bit_identical_for_another_vector_width(quick, tmp_path, paper_bounds):
     """The kernels compiled for the generic x86-64 CPU (SSE2: half the AVX2 vector width, no FMA) give the
     same table bit for bit: no kernel's sums depend on the vector width (docs/architecture.md)."""
     import os
     import subprocess
     import sys
 
-    out = tmp_path / "generic"
+    from tests.conftest import wait_for_generic_kernels
+
+    out = paper_bounds(tmp_path / "generic")  # the bounds are LPs (SciPy), not kernels
+    wait_for_generic_kernels()  # compiled since the session's start beside the other tests
     env = {**os.environ, "NUMBA_CPU_NAME": "generic"}
     cmd = [sys.executable, "-m", "adpilot", "reproduce", "--out", str(out), "--quick", "--quiet"]
     subprocess.run(cmd, env=env, check=True, timeout=600)

@@ -28,9 +28,23 @@ def _close(a: np.ndarray, b: np.ndarray, rtol: float = 1e-9) -> None:
     np.testing.assert_array_less(np.max(np.abs(a - b), axis=0), rtol * scale + 1e-300)
 
 
-@pytest.mark.parametrize("scenario", sorted(SCENARIOS))
-@pytest.mark.parametrize("rudder", RUDDERS)
-@pytest.mark.parametrize("preset", PRESETS)
+#: The presets that learn every 0.01 s over ``course-keeping`` (600 s, one set-point) take 54 s of the
+#: reference loop and add no code path to ``turn-90-long`` (300 s, one set-point), which they still run.
+_LONG_AND_FINE = {
+    (p, "course-keeping")
+    for p, (family, _, period) in CONTROLLER_PRESETS.items()
+    if family in ("adhdp", "parallel") and period < 0.05
+}
+CASES = [
+    pytest.param(p, r, s, id=f"{p}-{r}-{s}")
+    for s in sorted(SCENARIOS)
+    for r in RUDDERS
+    for p in PRESETS
+    if (p, s) not in _LONG_AND_FINE
+]
+
+
+@pytest.mark.parametrize(("preset", "rudder", "scenario"), CASES)
 def test_compiled_engine_matches_the_reference(preset, rudder, scenario):
     spec = RunSpec.create(preset, scenario=scenario, rudder=rudder, seed=7)
     ref = run(spec, "python")

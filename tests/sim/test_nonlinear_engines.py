@@ -27,10 +27,26 @@ TURN = {
 }
 
 
+#: the same two legs, shorter, for the literal presets that act every 0.01 s: five times the steps per
+#: second of the others and no code path of their own beyond their period (the 800 s of TURN took 33 s)
+TURN_FINE = {
+    "name": "t",
+    "duration_s": 300.0,
+    "setpoint": [{"t_s": 0.0, "heading_deg": 30.0}, {"t_s": 150.0, "heading_deg": -20.0}],
+}
+
+
 def _spec(preset, ship, seed=7, **kw):
-    dt = 0.01 if preset.endswith("-paper") else 0.05  # the literal presets act every 0.01 s
+    fine = preset.endswith("-paper")  # the literal presets act every 0.01 s
     return RunSpec.create(
-        preset, scenario=TURN, ship=ship, rudder=SHIPS[ship], dt_s=dt, time_scale="ship", seed=seed, **kw
+        preset,
+        scenario=TURN_FINE if fine else TURN,
+        ship=ship,
+        rudder=SHIPS[ship],
+        dt_s=0.01 if fine else 0.05,
+        time_scale="ship",
+        seed=seed,
+        **kw,
     )
 
 

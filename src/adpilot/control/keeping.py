@@ -618,7 +618,7 @@ def loop_margins(A: np.ndarray, B: np.ndarray, C: np.ndarray, h: float, points: 
     zs = np.exp(1j * w * h)
     n = A.shape[0]
     eye = np.eye(n)
-    Lg = np.array([-(C @ np.linalg.solve(z * eye - A, B)) for z in zs])
+    Lg = -(np.linalg.solve(zs[:, None, None] * eye - A, B[None, :, None])[:, :, 0] @ C)  # one batched solve
     mag = np.abs(Lg)
     ph = np.unwrap(np.angle(Lg))
     out = {"gain_margin_db": math.inf, "gain_reduction_margin_db": math.inf, "phase_margin_deg": math.inf,
