@@ -40,7 +40,6 @@ from ..plant.actuator import RudderLimits
 from ..plant.disturbance import DISTURBANCE_PRESETS, WhiteNoise
 from ..plant.ship.model import ShipModel
 from ..sim import RunSpec, run
-from ..sim.plant import check_run_size
 from ..sim.scenarios import Scenario
 
 __all__ = ["OBJECTIVES", "TuneResult", "evaluate_pid", "pid_spec", "tune_pid"]
@@ -243,8 +242,6 @@ def tune_pid(
 
     if time_scale not in TIME_SCALES:
         raise ConfigError("time_scale", time_scale, f"must be one of {list(TIME_SCALES)}")
-    if time_scale == "as-given":
-        check_run_size(scenario, dt, control_period_s)
     disturbance = disturbance if disturbance is not None else DISTURBANCE_PRESETS["default"]
     targets = targets or {}
     check_int("seed_offset", seed_offset, 0, 2**62)
@@ -256,47 +253,20 @@ def tune_pid(
     def make(v: np.ndarray) -> PIDConfig:
         return PIDConfig(kp=float(10 ** v[0]), ki=float(v[1]), kd=float(10 ** v[2]), **base)
 
+    # what every candidate's run shares; the spec of one candidate checks the run (its step count, the
+    # step and period in the ship's time) before the search starts
+    run_kw = dict(ship=ship, rudder=rudder, control_period_s=control_period_s, dt=dt, time_scale=time_scale)
     lowest = make(np.array([math.log10(kp_bounds[0]), ki_bounds[0], math.log10(kd_bounds[0])]))  # validates them
-    if time_scale == "ship":  # the rescaled step and period, checked before the search (RunSpec checks them)
-        pid_spec(
-            lowest,
-            scenario,
-            ship=ship,
-            rudder=rudder,
-            control_period_s=control_period_s,
-            dt=dt,
-            disturbance=disturbance,
-            time_scale=time_scale,
-        )
+    pid_spec(lowest, scenario, disturbance=disturbance, **run_kw)
     quiet_run = DISTURBANCE_PRESETS["none"]
 
     def cost_of(cfg: PIDConfig) -> tuple[float, bool, list]:
-        runs = evaluate_pid(
-            cfg,
-            scenario,
-            ship=ship,
-            rudder=rudder,
-            seeds=seeds,
-            control_period_s=control_period_s,
-            dt=dt,
-            disturbance=disturbance,
-            settling_band=settling_band,
-            time_scale=time_scale,
-        )
+        runs = evaluate_pid(cfg, scenario, seeds=seeds, disturbance=disturbance, settling_band=settling_band, **run_kw)
         # the travel budget is measured on what the controller does to the manoeuvre: a noise-free run
         travel = math.inf
         if math.isfinite(max_rudder_travel_deg):
             clean = evaluate_pid(
-                cfg,
-                scenario,
-                ship=ship,
-                rudder=rudder,
-                seeds=[0],
-                control_period_s=control_period_s,
-                dt=dt,
-                disturbance=quiet_run,
-                settling_band=settling_band,
-                time_scale=time_scale,
+                cfg, scenario, seeds=[0], disturbance=quiet_run, settling_band=settling_band, **run_kw
             )[0]
             travel = sum(leg["rudder_travel_deg"] for leg in clean)
         c, ok = _cost(
